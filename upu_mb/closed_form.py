@@ -1,0 +1,216 @@
+"""Closed-form kinematics of the 3-UPU, vectorised over arrays of poses (the fast path).
+
+Shapes: positions ``p`` (N, 3) [m] of the platform centre in the base frame O(XYZ); rotations
+``R`` (N, 3, 3) of the platform frame in the base frame (identity when omitted: the nominal
+3-UPU only translates). Leg index is the second-to-last axis, legs ordered 1..3.
+
+Everything here is pure numpy and raises nothing on a batch: use :func:`check_reachable` at a
+public boundary to turn out-of-stroke poses into :class:`~upu_mb.errors.PoseUnreachable`.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from upu_mb.errors import InputError, PoseUnreachable, SingularPose
+from upu_mb.geometry import Geometry
+from upu_mb.rotations import rot_y, rot_z
+
+F64 = NDArray[np.float64]
+
+#: index of each joint in a leg's joint vector (θ1, θ2, θ3, d, θ5, θ6)
+JOINT_NAMES: tuple[str, ...] = ("theta1", "theta2", "theta3", "d", "theta5", "theta6")
+
+
+def as_positions(p: ArrayLike) -> F64:
+    """Validate positions: (3,) or (N, 3) finite floats -> (N, 3)."""
+    arr = np.asarray(p, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InputError(f"positions must have shape (3,) or (N, 3), got {np.shape(p)}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("positions contain NaN or infinite values")
+    return arr
+
+
+def _as_rotations(rot: ArrayLike | None, n: int) -> F64:
+    if rot is None:
+        return np.broadcast_to(np.eye(3), (n, 3, 3))
+    r = np.asarray(rot, dtype=float)
+    if r.ndim == 2:
+        r = r[None]
+    if r.shape[1:] != (3, 3) or r.shape[0] not in (1, n):
+        raise InputError(f"rotations must have shape (3, 3) or ({n}, 3, 3), got {np.shape(rot)}")
+    return np.broadcast_to(r, (n, 3, 3))
+
+
+def platform_points_world(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None) -> F64:
+    """Platform connection points ``A_i`` in the base frame, shape (N, 3, 3) [m]."""
+    pos = as_positions(p)
+    r = _as_rotations(rot, len(pos))
+    return pos[:, None, :] + np.einsum("nij,kj->nki", r, geom.platform_points)
+
+
+def leg_vectors(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None) -> F64:
+    """Leg vectors ``l_i = A_i - B_i`` (eq. 2) in the base frame, shape (N, 3, 3) [m]."""
+    return platform_points_world(geom, p, rot) - geom.base_points
+
+
+def inverse_kinematics(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None) -> F64:
+    """Leg lengths ``l_i = |A_i - B_i|`` (eqs. 3-5), shape (N, 3) [m]."""
+    return np.linalg.norm(leg_vectors(geom, p, rot), axis=-1)
+
+
+def jacobian(geom: Geometry, p: ArrayLike) -> F64:
+    """Translational Jacobian of eq. (7): ``dl = J dp``, shape (N, 3, 3).
+
+    Row i is the unit leg vector ``l̂_i``; ``dp`` is the platform-centre displacement expressed in
+    the base frame O(XYZ); ``dl`` the leg-length changes [m/m]. Pure translation (no rotation).
+    """
+    v = leg_vectors(geom, p)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def full_jacobian(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None) -> F64:
+    """Leg-rate Jacobian for a general rigid motion, shape (N, 3, 6).
+
+    ``dl = J [dp; dω]`` with ``dp`` the platform-centre displacement and ``dω`` the small rotation
+    vector of the platform, both expressed in the base frame O(XYZ) (a "mixed"/LOCAL_WORLD_ALIGNED
+    twist). Row i is ``[l̂_i, (R a_i) × l̂_i]``.
+    """
+    pos = as_positions(p)
+    r = _as_rotations(rot, len(pos))
+    v = leg_vectors(geom, pos, r)
+    u = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    ra = np.einsum("nij,kj->nki", r, geom.platform_points)
+    return np.concatenate([u, np.cross(ra, u)], axis=-1)
+
+
+def jacobian_determinant(geom: Geometry, p: ArrayLike) -> F64:
+    """``l̂1 · (l̂2 × l̂3)`` = det J, shape (N,): zero at a translational singularity."""
+    return np.linalg.det(jacobian(geom, p))
+
+
+def forward_kinematics(
+    geom: Geometry, lengths: ArrayLike, mode: Literal["up", "down"] = "up"
+) -> tuple[F64, NDArray[np.bool_]]:
+    """Platform-centre position from leg lengths by three-sphere intersection (θ3 locked).
+
+    Args:
+        geom: the geometry.
+        lengths: leg lengths, shape (3,) or (N, 3) [m].
+        mode: assembly mode, "up" (z >= 0, the working mode) or "down" (mirror image, z <= 0).
+
+    Returns:
+        (positions (N, 3) [m], valid (N,)): ``valid`` is False where the spheres do not meet
+        (positions there are NaN); callers at a public boundary must check it.
+    """
+    lens = np.asarray(lengths, dtype=float)
+    if lens.ndim == 1:
+        lens = lens[None, :]
+    if lens.ndim != 2 or lens.shape[1] != 3:
+        raise InputError(f"lengths must have shape (3,) or (N, 3), got {np.shape(lengths)}")
+    if mode not in ("up", "down"):
+        raise InputError(f"assembly mode must be 'up' or 'down', got {mode!r}")
+    c = geom.leg_offsets[:, :2]  # sphere centres are -c_i (z = 0)
+    sq = lens**2
+    # |p + c_i|^2 = l_i^2  ->  2 p.(c_i - c_1) = l_i^2 - l_1^2 - |c_i|^2 + |c_1|^2
+    a_mat = 2.0 * np.stack([c[1] - c[0], c[2] - c[0]])
+    cc = np.sum(c**2, axis=1)
+    rhs = np.stack([sq[:, 1] - sq[:, 0] - cc[1] + cc[0], sq[:, 2] - sq[:, 0] - cc[2] + cc[0]], axis=1)
+    xy = rhs @ np.linalg.inv(a_mat).T
+    z2 = sq[:, 0] - np.sum((xy + c[0]) ** 2, axis=1)
+    valid = z2 >= 0.0
+    z = np.sqrt(np.where(valid, z2, np.nan))
+    if mode == "down":
+        z = -z
+    return np.concatenate([xy, z[:, None]], axis=1), valid
+
+
+def leg_joint_values(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None) -> F64:
+    """Closed-form joint values of every leg for a platform pose, shape (N, 3, 6).
+
+    Per leg: ``(θ1, θ2, θ3, d, θ5, θ6)`` as in §4 / Fig. 7, in [rad] and, for ``d``, the prismatic
+    displacement from home ``l - l_home`` [m] (the joint value of the URDF prismatic joint). The
+    serial chain is ``R_0_1 Ry(θ1) Rz(θ2_home + θ2) Rx(θ3) [Tx(l)] Rz(θ5) Rz(-θ2_home) Ry(θ6)``
+    and must equal the platform's F7 frame ``R R_0_1`` at ``A_i``. Principal branch: |θ2 + θ2_home|
+    < 90°, |θ5 - θ2_home| < 90°.
+    """
+    pos = as_positions(p)
+    r = _as_rotations(rot, len(pos))
+    v = leg_vectors(geom, pos, r)
+    length = np.linalg.norm(v, axis=-1)
+    r01 = geom.frame1_rotations  # (3, 3, 3)
+    u_loc = np.einsum("kji,nkj->nki", r01, v / length[..., None])
+    psi = np.arcsin(np.clip(u_loc[..., 1], -1.0, 1.0))
+    th1 = np.arctan2(-u_loc[..., 2], u_loc[..., 0])
+    # relative rotation of F7 in F1 axes: R_0_1^T R R_0_1
+    rel = np.einsum("kji,njl,klm->nkim", r01, r, r01)
+    pre = rot_y(th1) @ rot_z(psi)
+    m = np.swapaxes(pre, -1, -2) @ rel  # = Rx(θ3) Rz(θ5 - θ2h) Ry(θ6)
+    th3 = np.arctan2(m[..., 2, 1], m[..., 1, 1])
+    bb = np.arcsin(np.clip(-m[..., 0, 1], -1.0, 1.0))
+    th6 = np.arctan2(m[..., 0, 2], m[..., 0, 0])
+    th2h = geom.theta2_home
+    return np.stack([th1, psi - th2h, th3, length - geom.home_length, bb + th2h, th6], axis=-1)
+
+
+def check_reachable(geom: Geometry, lengths: F64, tol: float = 1e-12) -> None:
+    """Raise :class:`PoseUnreachable` for the first pose/leg whose length is outside the stroke.
+
+    Args:
+        lengths: leg lengths (N, 3) [m].
+        tol: relative tolerance on the stroke ends.
+    """
+    lo = geom.stroke_min * (1 - tol)
+    hi = geom.stroke_max * (1 + tol)
+    bad = (lengths < lo) | (lengths > hi) | ~np.isfinite(lengths)
+    if np.any(bad):
+        n, k = np.argwhere(bad)[0]
+        detail = f"pose index {n}" if len(lengths) > 1 else ""
+        raise PoseUnreachable(int(k) + 1, float(lengths[n, k]), (geom.stroke_min, geom.stroke_max), detail)
+
+
+def rotational_measure(geom: Geometry, p: ArrayLike) -> F64:
+    """``n̂1 · (n̂2 × n̂3)`` with ``n̂_i = q̂_i1 × q̂_i2`` (§3.4 condition 1), shape (N,).
+
+    ``q̂_i1`` is the first (base-fixed) U-joint axis and ``q̂_i2 = q̂_i1 × l̂_i / |q̂_i1 × l̂_i|`` the
+    second one (perpendicular to the first axis and to the leg). Pure translation. Zero on the
+    rotational (constraint) singularity surface; same sign as at home inside the working region.
+    """
+    u = jacobian(geom, p)
+    q1 = np.broadcast_to(geom.first_axes, u.shape)
+    q2 = np.cross(q1, u)
+    q2 /= np.linalg.norm(q2, axis=-1, keepdims=True)
+    n = np.cross(q1, q2)
+    return np.einsum("ni,ni->n", n[:, 0], np.cross(n[:, 1], n[:, 2]))
+
+
+def check_nonsingular(geom: Geometry, p: ArrayLike, threshold: float = 1e-6) -> None:
+    """Raise :class:`SingularPose` at or beyond a singularity of the nominal (translating) 3-UPU.
+
+    Checks, for positions ``p`` (N, 3) [m]: the platform above the base plane (z > 0: z = 0 is the
+    translational singularity where ``l̂1·(l̂2×l̂3)`` and ``n_i·l̂_i`` vanish, conditions 2-3 of §3.4),
+    ``|l̂1·(l̂2×l̂3)| >= threshold``, and the rotational measure with the same sign as at home and
+    magnitude ``>= threshold`` (condition 1: beyond the surface the legs no longer lock rotation).
+    """
+    pos = as_positions(p)
+    det = jacobian_determinant(geom, pos)
+    rot = rotational_measure(geom, pos)
+    rot_home = float(rotational_measure(geom, geom.home_position)[0])
+    checks = [
+        ("translational", pos[:, 2], "platform at or below the base plane z = 0 (conditions 2 and 3 of §3.4)"),
+        ("translational", np.abs(det), "the three legs are coplanar, l̂1·(l̂2×l̂3) = 0"),
+        ("rotational", rot * np.sign(rot_home),
+         "n̂1·(n̂2×n̂3) = 0 or beyond: the U-joints no longer lock the platform rotation"),
+    ]
+    for kind, measure, why in checks:
+        bad = measure < threshold
+        if np.any(bad):
+            n = int(np.argmax(bad))
+            where = f"pose index {n}: " if len(pos) > 1 else ""
+            raise SingularPose(kind, float(measure[n]), threshold, where + why)

@@ -1,0 +1,1 @@
+"""Sub-command groups of the ``upu-mb`` CLI (one module each, exposing ``register``)."""

@@ -1,0 +1,1 @@
+"""Geometry presets shipped with upu_mb (TOML, mm/deg)."""
