@@ -109,3 +109,18 @@ def test_bad_geometry_file_named(tmp_path: Path, capsys: pytest.CaptureFixture[s
     f.write_text("base_side_mm = 329\nplatform_side_mm = 78\nstroke_min_mm = 159\nstroke_mx_mm = 245\n")
     assert main(["joints", "--geometry", str(f), "--pose", "0", "0", "100", "0", "0", "0"]) == 2
     assert "unknown geometry key 'stroke_mx_mm'; did you mean 'stroke_max_mm'" in capsys.readouterr().err
+
+
+def test_check_model(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["urdf", "--geometry", "prototype", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    out = run_json(capsys, ["check-model", "--urdf", str(tmp_path / "prototype.urdf"), "--geometry", "prototype",
+                            "--json"])
+    assert out["home_closure_residual"] < 1e-14
+    assert out["closures"] == ["closure1", "closure2", "closure3"]
+    side = tmp_path / "prototype_closures.yaml"
+    side.write_text(side.read_text().replace("closedloop2_B", "closedloop7_B"))
+    assert main(["check-model", "--urdf", str(tmp_path / "prototype.urdf")]) == 2
+    assert "frame 'closedloop7_B'" in capsys.readouterr().err
+    assert main(["check-model", "--urdf", str(tmp_path / "missing.urdf")]) == 2
+    assert "file not found" in capsys.readouterr().err

@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import random_workspace_poses
 
-from helpers import random_workspace_poses, random_workspace_positions
 from upu_mb import closed_form as cf
 from upu_mb.errors import ModelMismatch
 from upu_mb.geometry import Geometry, load_geometry
@@ -69,7 +69,7 @@ def test_joint_axes_follow_the_paper_frames(prototype: Geometry) -> None:
 
 
 def test_load_from_files(tmp_path: Path, prototype: Geometry) -> None:
-    urdf_path, side_path = write_urdf(prototype, tmp_path)
+    urdf_path, _ = write_urdf(prototype, tmp_path)
     cm = load_model(urdf_path, geometry=prototype)
     assert np.abs(cm.closure_residual(cm.q_home())).max() < 1e-15
     with pytest.raises(ModelMismatch, match="file not found"):

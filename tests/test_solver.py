@@ -2,10 +2,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import random_workspace_poses, random_workspace_positions
 from hypothesis import given
 from hypothesis import strategies as st
 
-from helpers import random_workspace_poses, random_workspace_positions
 from upu_mb import closed_form as cf
 from upu_mb.errors import ClosureNotConverged, InputError, PoseUnreachable
 from upu_mb.geometry import Geometry, load_geometry
@@ -44,7 +44,7 @@ def test_locked_torsion_translation(cm: ClosedLoopModel, prototype: Geometry, rn
 
 def test_locked_torsion_rejects_rotation(cm: ClosedLoopModel, prototype: Geometry) -> None:
     with pytest.raises(ClosureNotConverged, match="θ3 locked") as info:
-        solve_pose(cm, prototype.home_position + [0, 0, 0.02], rot_z(0.05), torsion="locked", max_iter=10)
+        solve_pose(cm, prototype.home_position + np.array([0, 0, 0.02]), rot_z(0.05), torsion="locked", max_iter=10)
     assert info.value.iterations == 10
     assert info.value.residual > 1e-3
 
@@ -66,7 +66,7 @@ def test_forward_roundtrip(cm: ClosedLoopModel, prototype: Geometry, rng: np.ran
 def test_forward_with_given_torsion_is_consistent(t3: list[float]) -> None:
     g = CM.geometry
     assert g is not None
-    lens = cf.inverse_kinematics(g, g.home_position + [0.01, -0.01, 0.03])[0]
+    lens = cf.inverse_kinematics(g, g.home_position + np.array([0.01, -0.01, 0.03]))[0]
     fk = solve_forward(CM, lens, theta3=np.array(t3))
     # the closed-form joints of the resulting pose reproduce the prescribed torsion and lengths
     q = cf.leg_joint_values(g, fk.position, fk.rotation)[0]
@@ -92,7 +92,7 @@ def test_forward_warm_start_keeps_assembly_mode(cm: ClosedLoopModel, prototype: 
 def test_bad_inputs(cm: ClosedLoopModel, prototype: Geometry) -> None:
     with pytest.raises(PoseUnreachable, match="leg 1 needs length"):
         solve_pose(cm, [0.0, 0.0, 0.3])
-    with pytest.raises(PoseUnreachable, match="leg 2 needs length 300.000 mm"):
+    with pytest.raises(PoseUnreachable, match=r"leg 2 needs length 300\.000 mm"):
         solve_forward(cm, [0.2, 0.3, 0.2])
     with pytest.raises(InputError, match="position must be 3 finite numbers"):
         solve_pose(cm, [0.0, np.nan, 0.1])

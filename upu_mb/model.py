@@ -143,6 +143,20 @@ class ClosedLoopModel:
             k += 6
         return out
 
+    def closure_residual_and_jacobian(self, q: ArrayLike) -> tuple[F64, F64]:
+        """Both :meth:`closure_residual` (18,) and :meth:`closure_jacobian` (18, nv) in one kinematics pass."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, np.asarray(q, dtype=float))
+        r = np.empty(6 * len(self.constraints))
+        jac = np.empty((6 * len(self.constraints), model.nv))
+        k = 0
+        for cm, cd in zip(self.constraints, self.constraint_datas, strict=True):
+            cm.calc(model, data, cd)
+            r[k : k + 6] = cd.constraint_position_error
+            jac[k : k + 6] = cm.jacobian(model, data, cd)
+            k += 6
+        return r, jac
+
     # ------------------------------------------------------------------ joint frames
     def joint_placements(self, q: ArrayLike) -> list[list[pin.SE3]]:
         """World placements oMi of every leg joint frame, [leg][joint] (after forward kinematics)."""

@@ -124,13 +124,13 @@ def _newton(
     dv = np.zeros(model.nv)
     res = float("inf")
     for it in range(max_iter + 1):
-        r = cm.closure_residual(q)
+        r, jac_full = cm.closure_residual_and_jacobian(q)
         res = float(abs(r).max())
         if res < tol:
             return q, res, it
         if it == max_iter:
             break
-        jac = cm.closure_jacobian(q)[:, v_idx]
+        jac = jac_full[:, v_idx]
         if square:
             _, _, step, info = lapack.dgesv(jac, r)
             if info != 0:

@@ -12,7 +12,7 @@ from upu_mb import closed_form as cf
 from upu_mb.cli import add_geometry_arg, add_json_arg, add_pose_arg, finite_float, print_json
 from upu_mb.errors import InputError, PoseUnreachable
 from upu_mb.geometry import PRESETS, load_geometry
-from upu_mb.model import build_model
+from upu_mb.model import build_model, load_model
 from upu_mb.rotations import matrix_to_rpy, rpy_to_matrix
 from upu_mb.solver import solve_forward, solve_pose
 from upu_mb.urdf import write_urdf
@@ -41,6 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--presets", action="store_true", help=f"write every preset ({', '.join(PRESETS)})")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.set_defaults(func=cmd_urdf)
+
+    p = sub.add_parser("check-model", help="load a URDF + closure sidecar and check them against a geometry")
+    p.add_argument("--urdf", required=True, metavar="FILE.urdf")
+    p.add_argument("--sidecar", metavar="FILE.yaml", help="closure sidecar (default: <stem>_closures.yaml)")
+    p.add_argument("--geometry", metavar="NAME|FILE.toml", help="geometry the files must match (optional)")
+    add_json_arg(p)
+    p.set_defaults(func=cmd_check_model)
 
 
 def cmd_joints(args: argparse.Namespace) -> int:
@@ -107,4 +114,20 @@ def cmd_urdf(args: argparse.Namespace) -> int:
     for name in names:
         paths = write_urdf(load_geometry(name), Path(args.out))
         print("\n".join(str(p) for p in paths))
+    return 0
+
+
+def cmd_check_model(args: argparse.Namespace) -> int:
+    geom = load_geometry(args.geometry) if args.geometry else None
+    cm = load_model(args.urdf, args.sidecar, geom)
+    out: dict[str, object] = {"robot": cm.model.name, "nq": cm.model.nq, "nv": cm.model.nv,
+                              "closures": [c.name for c in cm.constraints],
+                              "home_length_mm": cm.home_length * 1e3}
+    if geom is not None:
+        out["home_closure_residual"] = float(np.abs(cm.closure_residual(cm.q_home())).max())
+    if args.json:
+        print_json(out)
+    else:
+        for k, v in out.items():
+            print(f"{k}: {v}")
     return 0
