@@ -3,11 +3,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from helpers import random_workspace_positions
 from upu_mb import closed_form as cf
 from upu_mb.batch import translation_batch
 from upu_mb.errors import InputError
 from upu_mb.geometry import Geometry
+
+from helpers import random_workspace_positions
 
 
 @pytest.mark.parametrize("arrangement", ["tangent", "radial"])

@@ -5,11 +5,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from helpers import random_rotations, random_workspace_positions
 from upu_mb import closed_form as cf
 from upu_mb.errors import InputError, PoseUnreachable, SingularPose
 from upu_mb.geometry import Geometry
 from upu_mb.rotations import rot_x, rot_y, rot_z
+
+from helpers import random_rotations, random_workspace_positions
 
 
 def test_ik_matches_paper_equations_3_to_5(prototype: Geometry, rng: np.random.Generator) -> None:

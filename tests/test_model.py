@@ -5,13 +5,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import random_workspace_poses
 
 from upu_mb import closed_form as cf
 from upu_mb.errors import ModelMismatch
 from upu_mb.geometry import Geometry, load_geometry
 from upu_mb.model import build_model, load_model, model_from_strings
 from upu_mb.urdf import generate_sidecar, generate_urdf, write_urdf
+
+from helpers import random_workspace_poses
 
 
 @pytest.mark.parametrize("arrangement", ["tangent", "radial"])

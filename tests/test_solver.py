@@ -2,7 +2,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import random_workspace_poses, random_workspace_positions
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -12,6 +11,8 @@ from upu_mb.geometry import Geometry, load_geometry
 from upu_mb.model import ClosedLoopModel, build_model
 from upu_mb.rotations import rot_z
 from upu_mb.solver import solve_forward, solve_pose, solve_pose_sweep
+
+from helpers import random_workspace_poses, random_workspace_positions
 
 CM = build_model(load_geometry("prototype"))
 

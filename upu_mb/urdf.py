@@ -53,15 +53,17 @@ def _vec(v: Any) -> str:
 
 
 def leg_segments(geom: Geometry) -> dict[str, float]:
-    """Lengths [m] of the collision cylinders along the leg axis.
+    """Lengths [m] of the collision cylinders along the leg axis, measured from B_i.
 
-    ``housing``: from ``start`` to ``housing_end`` measured from B_i (moves with the base U-joint);
-    ``rod``: from ``l - rod_length`` to ``l - start`` measured from B_i (moves with the platform side).
+    ``housing`` (moves with the base U-joint) spans ``start .. housing_end``; the ``rod`` (moves with
+    the platform side) spans ``l - rod_length .. l - start``. The housing ends ``start`` short of the
+    platform joint at minimum length; the rod is as short as full overlap with the housing at maximum
+    length allows (plus 2 leg radii), so that its lower end stays clear of the base U-joint and plate.
     """
     r = geom.leg_radius
     start = 2.5 * r
-    housing_end = max(start + r, 0.8 * geom.stroke_min - start)
-    rod_length = min(geom.stroke_min, max(geom.stroke_max - housing_end + 2 * r, 3 * r))
+    housing_end = max(start + r, geom.stroke_min - start)
+    rod_length = min(geom.stroke_min - start, max(geom.stroke_max - housing_end + 2 * r, 3 * r))
     return {"start": start, "housing_end": housing_end, "rod_length": rod_length}
 
 

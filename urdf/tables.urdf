@@ -20,13 +20,13 @@
   </link>
   <link name="leg1_link3">
     <inertial><mass value="0.3"/><inertia ixx="3e-05" iyy="3e-05" izz="3e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg1_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry><material name="leg1_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
-    <collision name="leg1_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry></collision>
+    <visual name="leg1_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry><material name="leg1_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
+    <collision name="leg1_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg1_link4">
     <inertial><mass value="0.15"/><inertia ixx="1.5e-05" iyy="1.5e-05" izz="1.5e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg1_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry><material name="leg1_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
-    <collision name="leg1_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry></collision>
+    <visual name="leg1_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry><material name="leg1_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
+    <collision name="leg1_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg1_link5">
     <inertial><mass value="0.02"/><inertia ixx="2.0000000000000003e-06" iyy="2.0000000000000003e-06" izz="2.0000000000000003e-06" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -53,13 +53,13 @@
   </link>
   <link name="leg2_link3">
     <inertial><mass value="0.3"/><inertia ixx="3e-05" iyy="3e-05" izz="3e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg2_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry><material name="leg2_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
-    <collision name="leg2_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry></collision>
+    <visual name="leg2_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry><material name="leg2_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
+    <collision name="leg2_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg2_link4">
     <inertial><mass value="0.15"/><inertia ixx="1.5e-05" iyy="1.5e-05" izz="1.5e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg2_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry><material name="leg2_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
-    <collision name="leg2_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry></collision>
+    <visual name="leg2_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry><material name="leg2_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
+    <collision name="leg2_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg2_link5">
     <inertial><mass value="0.02"/><inertia ixx="2.0000000000000003e-06" iyy="2.0000000000000003e-06" izz="2.0000000000000003e-06" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -86,13 +86,13 @@
   </link>
   <link name="leg3_link3">
     <inertial><mass value="0.3"/><inertia ixx="3e-05" iyy="3e-05" izz="3e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg3_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry><material name="leg3_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
-    <collision name="leg3_housing"><origin xyz="0.04618802153517007 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.052376043070340134"/></geometry></collision>
+    <visual name="leg3_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry><material name="leg3_housing_mat"><color rgba="0.3 0.4 0.7 1"/></material></visual>
+    <collision name="leg3_housing"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.008" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg3_link4">
     <inertial><mass value="0.15"/><inertia ixx="1.5e-05" iyy="1.5e-05" izz="1.5e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual name="leg3_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry><material name="leg3_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
-    <collision name="leg3_rod"><origin xyz="0.04773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.09547005383792516"/></geometry></collision>
+    <visual name="leg3_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry><material name="leg3_rod_mat"><color rgba="0.8 0.8 0.85 1"/></material></visual>
+    <collision name="leg3_rod"><origin xyz="0.05773502691896258 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.0048" length="0.07547005383792516"/></geometry></collision>
   </link>
   <link name="leg3_link5">
     <inertial><mass value="0.02"/><inertia ixx="2.0000000000000003e-06" iyy="2.0000000000000003e-06" izz="2.0000000000000003e-06" ixy="0" ixz="0" iyz="0"/></inertial>

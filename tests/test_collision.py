@@ -1,0 +1,115 @@
+"""Tests of upu_mb.collision: analytic distances against brute force and coal, the continuous bound."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tests.helpers import random_workspace_positions
+from upu_mb.collision import (
+    CATEGORIES,
+    CoalChecker,
+    analytic_distances,
+    body_model,
+    cylinder_endpoints,
+    path_distance_bound,
+    segment_distance,
+)
+from upu_mb.errors import InputError
+
+coords = st.floats(-1.0, 1.0)
+vec = st.lists(coords, min_size=3, max_size=3).map(np.array)
+
+
+@given(vec, vec, vec, vec)
+def test_segment_distance_brute_force(p1, q1, p2, q2) -> None:  # type: ignore[no-untyped-def]
+    if np.linalg.norm(q1 - p1) < 1e-3 or np.linalg.norm(q2 - p2) < 1e-3:
+        return
+    t = np.linspace(0, 1, 401)
+    a = p1 + t[:, None] * (q1 - p1)
+    b = p2 + t[:, None] * (q2 - p2)
+    brute = np.min(np.linalg.norm(a[:, None] - b[None], axis=-1))
+    d = float(segment_distance(p1, q1, p2, q2))
+    assert d <= brute + 1e-12
+    step = max(np.linalg.norm(q1 - p1), np.linalg.norm(q2 - p2)) / 400
+    assert d >= brute - step
+
+
+def test_segment_distance_parallel() -> None:
+    d = segment_distance(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.5, 1.0, 0]), np.array([2.0, 1.0, 0]))
+    assert float(d) == pytest.approx(1.0, abs=1e-14)
+
+
+def test_leg_leg_equals_coal_capsules(prototype, rng) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    pos = random_workspace_positions(prototype, 30, rng)
+    p, q, _ = cylinder_endpoints(bm, pos)
+    d = analytic_distances(bm, pos)
+    idx = {c.name: k for k, c in enumerate(bm.cylinders)}
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    for k, (a, b, cat) in enumerate(bm.pairs):
+        if cat != "leg-leg":
+            continue
+        ia, ib = idx[a], idx[b]
+        for n in range(0, len(pos), 5):
+            objs = []
+            for i in (ia, ib):
+                axis = q[n, i] - p[n, i]
+                length = float(np.linalg.norm(axis))
+                z = axis / length
+                x = np.cross(z, [1.0, 0, 0]) if abs(z[0]) < 0.9 else np.cross(z, [0, 1.0, 0])
+                x /= np.linalg.norm(x)
+                rot = np.stack([x, np.cross(z, x), z], axis=1)
+                tf = coal.Transform3s(rot, 0.5 * (p[n, i] + q[n, i]))
+                objs.append((coal.Capsule(bm.cylinders[i].radius, length), tf))
+            res.clear()
+            dc = coal.distance(objs[0][0], objs[0][1], objs[1][0], objs[1][1], req, res)
+            assert d[n, k] == pytest.approx(dc, abs=1e-9)
+
+
+def test_analytic_is_lower_bound_of_coal(prototype, rng) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    pos = random_workspace_positions(prototype, 40, rng)
+    a = analytic_distances(bm, pos)
+    c = CoalChecker(prototype).distances(pos)
+    cats = bm.categories
+    assert np.all(a <= c + 1e-7)
+    # leg-base: the slab distance of the tilted cylinder is exact (nearest feature is the top face)
+    far = c[:, cats == "leg-base"] > 0
+    np.testing.assert_allclose(a[:, cats == "leg-base"][far], c[:, cats == "leg-base"][far], atol=1e-6)
+    # leg-leg: capsule vs cylinder differ by at most the end caps
+    ll = cats == "leg-leg"
+    assert np.all(c[:, ll] - a[:, ll] <= 2 * 0.008 + 1e-9)
+    assert set(cats) == set(CATEGORIES)
+
+
+def test_coal_objects_reused(prototype) -> None:  # type: ignore[no-untyped-def]
+    chk = CoalChecker(prototype)
+    d1 = chk.distances(np.array([[0.0, 0.0, 0.12], [0.02, 0.01, 0.14]]))
+    d2 = chk.distances(np.array([[0.0, 0.0, 0.12]]))
+    np.testing.assert_allclose(d1[0], d2[0], atol=1e-12)
+    assert chk.geometry_model is CoalChecker(prototype).geometry_model  # cached, built once
+
+
+def test_continuous_bound_holds_on_fine_resampling(prototype) -> None:  # type: ignore[no-untyped-def]
+    coarse = np.stack([np.linspace(-0.04, 0.05, 12), np.linspace(0.03, -0.03, 12), np.linspace(0.09, 0.17, 12)],
+                      axis=1)
+    rep = path_distance_bound(prototype, coarse)
+    bm = body_model(prototype)
+    for k in range(len(coarse) - 1):
+        t = np.linspace(0, 1, 50)[:, None]
+        fine = coarse[k] + t * (coarse[k + 1] - coarse[k])
+        dmin = analytic_distances(bm, fine).min()
+        assert dmin >= rep.continuous_lower_bound[k] - 1e-12
+    assert rep.min_distance == pytest.approx(rep.distances.min(), abs=0)
+    assert "|" in rep.closest_pair
+
+
+def test_path_bound_bad_input(prototype) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(InputError, match="at least 2 samples"):
+        path_distance_bound(prototype, np.array([[0.0, 0.0, 0.13]]))
+    with pytest.raises(InputError, match="distance method"):
+        path_distance_bound(prototype, np.zeros((2, 3)) + 0.1, method="gjk")
