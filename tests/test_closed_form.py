@@ -140,3 +140,15 @@ def test_check_nonsingular(prototype: Geometry) -> None:
         cf.check_nonsingular(prototype, [0.0, 0.0, 0.0])
     with pytest.raises(SingularPose, match="rotational"):  # beyond the cylinder rho = 2(R_b - R_p)
         cf.check_nonsingular(prototype, [0.0, 2.05 * prototype.radius_difference, 0.1])
+
+
+@given(
+    l1=st.floats(0.0, 1.0), l2=st.floats(0.0, 1.0), l3=st.floats(0.0, 1.0)
+)
+def test_property_fk_then_ik_is_identity(prototype: Geometry, l1: float, l2: float, l3: float) -> None:
+    span = prototype.stroke_max - prototype.stroke_min
+    lens = prototype.stroke_min + span * np.array([l1, l2, l3])
+    pos, ok = cf.forward_kinematics(prototype, lens)
+    assert ok[0]  # every stroke combination of the prototype assembles
+    np.testing.assert_allclose(cf.inverse_kinematics(prototype, pos)[0], lens, rtol=0, atol=1e-12)
+    assert pos[0, 2] > 0
