@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from upu_mb.errors import InputError, PoseUnreachable, SingularPose
-from upu_mb.geometry import Geometry
+from upu_mb.geometry import STROKE_TOL, Geometry
 from upu_mb.rotations import rot_y, rot_z
 
 F64 = NDArray[np.float64]
@@ -159,15 +159,15 @@ def leg_joint_values(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None)
     return np.stack([th1, psi - th2h, th3, length - geom.home_length, bb + th2h, th6], axis=-1)
 
 
-def check_reachable(geom: Geometry, lengths: F64, tol: float = 1e-12) -> None:
+def check_reachable(geom: Geometry, lengths: F64, tol: float = STROKE_TOL) -> None:
     """Raise :class:`PoseUnreachable` for the first pose/leg whose length is outside the stroke.
 
     Args:
         lengths: leg lengths (N, 3) [m].
-        tol: relative tolerance on the stroke ends.
+        tol: tolerance on the stroke ends [m].
     """
-    lo = geom.stroke_min * (1 - tol)
-    hi = geom.stroke_max * (1 + tol)
+    lo = geom.stroke_min - tol
+    hi = geom.stroke_max + tol
     bad = (lengths < lo) | (lengths > hi) | ~np.isfinite(lengths)
     if np.any(bad):
         n, k = np.argwhere(bad)[0]

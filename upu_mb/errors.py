@@ -37,8 +37,10 @@ class PoseUnreachable(UpuError):
         self.leg = leg
         self.length = length
         self.stroke = stroke
+        excess = max(stroke[0] - length, length - stroke[1])
+        digits = 3 if not excess < 5e-7 else 9  # show the violation even when it is tiny
         msg = (
-            f"pose out of reach: leg {leg} needs length {length * 1e3:.3f} mm, "
+            f"pose out of reach: leg {leg} needs length {length * 1e3:.{digits}f} mm, "
             f"stroke is {stroke[0] * 1e3:.3f}..{stroke[1] * 1e3:.3f} mm"
         )
         super().__init__(msg + (f" ({detail})" if detail else ""))

@@ -55,6 +55,10 @@ _KEYS: dict[str, tuple[bool, float | None]] = {
 
 PRESETS: tuple[str, ...] = ("prototype", "tables")
 
+#: [m] a leg length within this distance of a stroke end counts as at that end (1 nm: far below any
+#: mechanical meaning, far above the rounding of a pose typed in mm with a few decimals)
+STROKE_TOL = 1e-9
+
 
 @dataclass(frozen=True)
 class Geometry:

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from upu_mb.errors import ClosureNotConverged, InputError, PoseUnreachable, SingularPose
+from upu_mb.geometry import STROKE_TOL
 from upu_mb.model import ClosedLoopModel
 
 F64 = NDArray[np.float64]
@@ -109,7 +110,7 @@ def _stroke(cm: ClosedLoopModel) -> tuple[float, float]:
 
 def _check_lengths(cm: ClosedLoopModel, lengths: F64, detail: str = "") -> None:
     lo, hi = _stroke(cm)
-    tol = 1e-12 * hi
+    tol = STROKE_TOL
     for k, length in enumerate(lengths):
         if not (lo - tol <= length <= hi + tol):
             raise PoseUnreachable(k + 1, float(length), (lo, hi), detail)
@@ -124,12 +125,19 @@ def _newton(
     dv = np.zeros(model.nv)
     res = float("inf")
     for it in range(max_iter + 1):
-        r, jac_full = cm.closure_residual_and_jacobian(q)
+        # a warm start is rarely converged: evaluate residual and Jacobian in one kinematics pass;
+        # after a Newton step convergence is likely: evaluate the residual alone first
+        if it == 0:
+            r, jac_full = cm.closure_residual_and_jacobian(q)
+        else:
+            r = cm.closure_residual(q)
         res = float(abs(r).max())
         if res < tol:
             return q, res, it
         if it == max_iter:
             break
+        if it > 0:
+            jac_full = cm.closure_jacobian(q)
         jac = jac_full[:, v_idx]
         if square:
             _, _, step, info = lapack.dgesv(jac, r)
@@ -273,8 +281,8 @@ def solve_pose_sweep(
         g = cm.geometry
         lengths = np.linalg.norm(
             pos[:, None, :] + np.einsum("nij,kj->nki", rots, g.platform_points) - g.base_points, axis=-1)
-        for n in np.flatnonzero(np.any((lengths < g.stroke_min * (1 - 1e-12))
-                                       | (lengths > g.stroke_max * (1 + 1e-12)), axis=1))[:1]:
+        for n in np.flatnonzero(np.any((lengths < g.stroke_min - STROKE_TOL)
+                                       | (lengths > g.stroke_max + STROKE_TOL), axis=1))[:1]:
             _check_lengths(cm, lengths[n], f"sweep sample {n}")
     out: list[JointSolution] = []
     q_prev = cm.q_home()

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from upu_mb import closed_form as cf
 from upu_mb.collision import CoalChecker, analytic_distances, body_model
 from upu_mb.errors import InputError
-from upu_mb.geometry import Geometry
+from upu_mb.geometry import STROKE_TOL, Geometry
 
 F64 = NDArray[np.float64]
 SHAPES: tuple[str, ...] = ("circle", "square", "rectangle", "triangle", "concentric")
@@ -403,8 +403,7 @@ def check_path(
     pts = p.points
     cmd = leg_commands(geom, p)
     lengths = cmd.lengths
-    tol = 1e-12
-    in_stroke = (lengths >= geom.stroke_min * (1 - tol)) & (lengths <= geom.stroke_max * (1 + tol))
+    in_stroke = (lengths >= geom.stroke_min - STROKE_TOL) & (lengths <= geom.stroke_max + STROKE_TOL)
     joints = cf.leg_joint_values(geom, pts)
     u_ok = np.all(np.abs(joints[..., [0, 1, 4, 5]]) <= urange, axis=-1)
     det = cf.jacobian_determinant(geom, pts)

@@ -10,7 +10,7 @@ import numpy as np
 
 from upu_mb import closed_form as cf
 from upu_mb.cli import add_geometry_arg, add_json_arg, add_pose_arg, finite_float, print_json
-from upu_mb.errors import InputError, PoseUnreachable
+from upu_mb.errors import InputError
 from upu_mb.geometry import PRESETS, load_geometry
 from upu_mb.model import build_model, load_model
 from upu_mb.rotations import matrix_to_rpy, rpy_to_matrix
@@ -87,9 +87,7 @@ def cmd_joints(args: argparse.Namespace) -> int:
 def cmd_fk(args: argparse.Namespace) -> int:
     geom = load_geometry(args.geometry)
     lengths = np.array(args.lengths) * 1e-3
-    for k, length in enumerate(lengths):
-        if not geom.stroke_min * (1 - 1e-12) <= length <= geom.stroke_max * (1 + 1e-12):
-            raise PoseUnreachable(k + 1, float(length), (geom.stroke_min, geom.stroke_max))
+    cf.check_reachable(geom, lengths[None, :])
     pos_cf, valid = cf.forward_kinematics(geom, lengths)
     if not valid[0]:
         raise InputError(
