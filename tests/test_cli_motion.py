@@ -43,7 +43,8 @@ def test_path_csv_and_commands(tmp_path, capsys) -> None:  # type: ignore[no-unt
     (["path", "--csv", "/nonexistent/p.csv"], "does not exist"),
     (["stiffness", "--pose", "0", "0", "130", "0", "0", "0", "--k-torsion", "-5"], "must be > 0"),
     (["stiffness", "--pose", "400", "0", "130", "0", "0", "0"], "pose out of reach"),
-    (["view", "--pose", "0", "0", "130", "5", "0", "0", "--out", "x.html"], "must be 0"),
+    (["view", "--pose", "0", "0", "185", "20", "0", "0", "--out", "x.html"],
+     "pose out of reach: leg 2 needs length 246.849 mm, stroke is 159.000..245.000 mm"),
     (["view", "--out", "x.html"], "give --pose"),
 ])
 def test_bad_inputs(argv: list[str], msg: str, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -75,3 +76,15 @@ def test_view_pose_and_path(tmp_path, capsys) -> None:  # type: ignore[no-untype
     assert main(["view", "--path", "--shape", "triangle", "--size", "30", "--samples", "20", "--out", str(out2),
                  "--png", str(png)]) == 0
     assert "set_animation" not in out2.read_text()[:100] and png.exists()
+
+
+def test_view_rotated_pose(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from upu_mb.viewer import external_urls
+
+    rot, flat, png = tmp_path / "r.html", tmp_path / "f.html", tmp_path / "r.png"
+    assert main(["view", "--pose", "10", "-5", "130", "5", "-3", "8", "--out", str(rot), "--png", str(png)]) == 0
+    assert f"wrote {rot}" in capsys.readouterr().out
+    assert main(["view", "--pose", "10", "-5", "130", "0", "0", "0", "--out", str(flat)]) == 0
+    html = rot.read_text()
+    assert external_urls(html) == [] and "MeshCat.Viewer" in html
+    assert html != flat.read_text() and png.read_bytes()[:4] == b"\x89PNG"

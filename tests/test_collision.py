@@ -4,21 +4,26 @@ from __future__ import annotations
 
 import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tests.helpers import random_workspace_positions
+from tests.helpers import random_workspace_poses, random_workspace_positions
+from upu_mb import closed_form as cf
 from upu_mb.collision import (
     CATEGORIES,
     CoalChecker,
     analytic_distances,
+    as_rotations,
     body_model,
     cylinder_endpoints,
     path_distance_bound,
+    platform_disc_transform,
     segment_distance,
 )
 from upu_mb.errors import InputError
+from upu_mb.rotations import rpy_to_matrix
 
 coords = st.floats(-1.0, 1.0)
 vec = st.lists(coords, min_size=3, max_size=3).map(np.array)
@@ -113,3 +118,85 @@ def test_path_bound_bad_input(prototype) -> None:  # type: ignore[no-untyped-def
         path_distance_bound(prototype, np.array([[0.0, 0.0, 0.13]]))
     with pytest.raises(InputError, match="distance method"):
         path_distance_bound(prototype, np.zeros((2, 3)) + 0.1, method="gjk")
+
+
+def test_cylinder_endpoints_identity_rotation_unchanged(prototype, rng) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    pos = random_workspace_positions(prototype, 20, rng)
+    ref = cylinder_endpoints(bm, pos)
+    for rot in (np.eye(3), np.broadcast_to(np.eye(3), (len(pos), 3, 3))):
+        for a, b in zip(ref, cylinder_endpoints(bm, pos, rot), strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
+    t = platform_disc_transform(bm, pos, np.eye(3))
+    np.testing.assert_allclose(t, platform_disc_transform(bm, pos), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(t[:, :3, 3], pos + np.array([0.0, 0.0, bm.platform.z_offset]), rtol=0, atol=1e-15)
+
+
+def test_cylinder_endpoints_rotated_on_leg_axes(prototype, rng) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    pos, rot = random_workspace_poses(prototype, 20, rng, max_deg=10.0)
+    p, q, u = cylinder_endpoints(bm, pos, rot)
+    a_world = pos[:, None, :] + np.einsum("nij,kj->nki", rot, prototype.platform_points)  # A_i = p + R a_i
+    b = prototype.base_points
+    for k, c in enumerate(bm.cylinders):
+        axis = a_world[:, c.leg] - b[c.leg]
+        length = np.linalg.norm(axis, axis=-1)
+        np.testing.assert_allclose(u[:, k], axis / length[:, None], rtol=0, atol=1e-12)
+        start = b[c.leg] if c.kind == "housing" else a_world[:, c.leg]
+        np.testing.assert_allclose(p[:, k], start + c.s0 * u[:, k], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(q[:, k], start + c.s1 * u[:, k], rtol=0, atol=1e-12)
+    t = platform_disc_transform(bm, pos, rot)
+    np.testing.assert_allclose(t[:, :3, :3], rot, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(t[:, :3, 3], pos + rot[:, :, 2] * bm.platform.z_offset, rtol=0, atol=1e-12)
+    # the translation-only answer differs: the rotation is really used
+    assert np.abs(cylinder_endpoints(bm, pos)[1] - q).max() > 1e-3
+
+
+def test_coal_placements_match_rotated_endpoints(prototype, rng) -> None:  # type: ignore[no-untyped-def]
+    """Coal's placements from closed-form joint values (θ3 free) agree with the analytic body placement."""
+    chk = CoalChecker(prototype)
+    bm = chk.body_model
+    pos, rot = random_workspace_poses(prototype, 5, rng, max_deg=10.0)
+    p, q, _ = cylinder_endpoints(bm, pos, rot)
+    disc = platform_disc_transform(bm, pos, rot)
+    joints = cf.leg_joint_values(prototype, pos, rot)
+    gm, gd = chk.geometry_model, chk.geometry_data
+    assert np.abs(joints[..., 2]).max() > 1e-3  # θ3 really is exercised
+    for n in range(len(pos)):
+        qq = chk.cm.q_from(pos[n], rot[n], joints[n])
+        pin.updateGeometryPlacements(chk.cm.model, chk.data, gm, gd, qq)
+        for obj, place in zip(gm.geometryObjects, gd.oMg, strict=True):
+            name = obj.name
+            centre, zax = place.translation, place.rotation[:, 2]
+            jname = chk.cm.model.names[obj.parentJoint]
+            if jname == "platform_joint":
+                np.testing.assert_allclose(centre, disc[n, :3, 3], rtol=0, atol=1e-12)
+                np.testing.assert_allclose(abs(zax @ disc[n, :3, 2]), 1.0, rtol=0, atol=1e-12)
+                continue
+            if jname == "universe":
+                continue
+            k = next(i for i, c in enumerate(bm.cylinders)
+                     if c.leg == int(jname[3]) - 1 and (c.kind == "housing") == jname.endswith("theta3"))
+            h = obj.geometry.halfLength
+            ends = sorted([centre - h * zax, centre + h * zax], key=lambda e: float(e @ (q[n, k] - p[n, k])))
+            np.testing.assert_allclose(ends[0], p[n, k], rtol=0, atol=1e-12, err_msg=name)
+            np.testing.assert_allclose(ends[1], q[n, k], rtol=0, atol=1e-12, err_msg=name)
+    d_rot = chk.distances(pos, rot)
+    assert d_rot.shape == (len(pos), len(bm.pairs)) and np.all(np.isfinite(d_rot))
+
+
+def test_rotations_bad_input(prototype) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    pos = np.array([[0.0, 0.0, 0.13], [0.01, 0.0, 0.13]])
+    with pytest.raises(InputError, match=r"shape \(3, 3\) or \(2, 3, 3\)"):
+        cylinder_endpoints(bm, pos, np.eye(3)[None].repeat(3, axis=0))
+    with pytest.raises(InputError, match="NaN"):
+        cylinder_endpoints(bm, pos, np.full((3, 3), np.nan))
+    with pytest.raises(InputError, match="not a proper rotation"):
+        cylinder_endpoints(bm, pos, 2 * np.eye(3))
+    with pytest.raises(InputError, match="det = -1"):
+        platform_disc_transform(bm, pos, np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError, match="rotation 1 is not"):
+        CoalChecker(prototype).distances(pos, np.stack([np.eye(3), np.eye(3) * 1.01]))
+    r = as_rotations(rpy_to_matrix(np.radians([3.0, -2.0, 5.0])), 2)
+    assert r is not None and r.shape == (2, 3, 3) and as_rotations(None, 2) is None

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 import umsgpack
 
+from upu_mb.collision import body_model
 from upu_mb.errors import InputError, PoseUnreachable
+from upu_mb.rotations import rpy_to_matrix
 from upu_mb.trajectory import shape_path
-from upu_mb.viewer import external_urls, render_png, scene_html, write_html
+from upu_mb.viewer import _pose_transforms, external_urls, render_png, scene_html, write_html
 
 P = np.array([0.0, 0.0, 0.13])
 
@@ -31,6 +33,73 @@ def test_pose_html_self_contained(prototype) -> None:  # type: ignore[no-untyped
     tf = next(c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/upu/platform")
     m = np.array(tf["matrix"]).reshape(4, 4).T  # column-major
     np.testing.assert_allclose(m[:3, 3], P + np.array([0, 0, 0.011]), atol=1e-12)
+
+
+def _transforms(html: str) -> dict[str, np.ndarray]:
+    """Static set_transform matrices by body name (column-major in meshcat)."""
+    return {c["path"].rsplit("/", 1)[1]: np.array(c["matrix"]).reshape(4, 4).T
+            for c in _commands(html) if c["type"] == "set_transform"}
+
+
+def test_identity_rotation_unchanged(prototype) -> None:  # type: ignore[no-untyped-def]
+    bm = body_model(prototype)
+    ref = _pose_transforms(bm, P)
+    rot = _pose_transforms(bm, P, np.eye(3))
+    assert ref.keys() == rot.keys()
+    for name in ref:
+        np.testing.assert_allclose(rot[name], ref[name], rtol=0, atol=1e-15, err_msg=name)
+    y_to_z = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)
+    np.testing.assert_allclose(ref["platform"][:3, :3], y_to_z, rtol=0, atol=1e-15)
+    html_ref, html_rot = (_transforms(scene_html(prototype, position=P, rotation=r)) for r in (None, np.eye(3)))
+    assert html_ref.keys() == html_rot.keys()
+    for name in html_ref:  # what the page carries (meshcat object uuids differ between scenes)
+        np.testing.assert_allclose(html_rot[name], html_ref[name], rtol=0, atol=1e-15, err_msg=name)
+
+
+def test_rotated_pose_transforms(prototype) -> None:  # type: ignore[no-untyped-def]
+    rot = rpy_to_matrix(np.radians([8.0, -5.0, 12.0]))
+    html = scene_html(prototype, position=P, rotation=rot)
+    assert external_urls(html) == []
+    tf = _transforms(html)
+    bm = body_model(prototype)
+    a_world = P + prototype.platform_points @ rot.T  # A_i = p + R a_i
+    b = prototype.base_points
+    for c in bm.cylinders:
+        m = tf[c.name]
+        axis = a_world[c.leg] - b[c.leg]
+        u = axis / np.linalg.norm(axis)
+        np.testing.assert_allclose(m[:3, 1], u, rtol=0, atol=1e-12, err_msg=c.name)  # meshcat cylinder: Y axis
+        np.testing.assert_allclose(m[:3, :3].T @ m[:3, :3], np.eye(3), rtol=0, atol=1e-12)
+        start = b[c.leg] if c.kind == "housing" else a_world[c.leg]
+        np.testing.assert_allclose(m[:3, 3], start + 0.5 * (c.s0 + c.s1) * u, rtol=0, atol=1e-12, err_msg=c.name)
+    y_to_z = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)
+    np.testing.assert_allclose(tf["platform"][:3, :3], rot @ y_to_z, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tf["platform"][:3, 3], P + rot[:, 2] * bm.platform.z_offset, rtol=0, atol=1e-12)
+    assert np.abs(tf["leg1_rod"] - _transforms(scene_html(prototype, position=P))["leg1_rod"]).max() > 1e-3
+
+
+def test_rotated_path_animation(prototype, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    path = shape_path("circle", P, 0.04, "xy", 8).points
+    rots = rpy_to_matrix(np.radians(np.linspace([0, 0, 0], [6, -4, 10], len(path))))
+    html = write_html(tmp_path / "r.html", prototype, path=path, rotation=rots).read_text()
+    assert external_urls(html) == []
+    anim = [c for c in _commands(html) if c["type"] == "set_animation"]
+    assert len(anim) == 1
+    np.testing.assert_allclose(_transforms(html)["platform"][:3, :3][:, 1], rots[0][:, 2], atol=1e-12)
+    png = render_png(tmp_path / "r.png", prototype, path[3], path, rotation=rots[3])
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_rotated_bad_input(prototype) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(PoseUnreachable, match=r"leg 2 needs length 246\.849 mm, stroke is 159\.000\.\.245\.000"):
+        scene_html(prototype, position=[0.0, 0.0, 0.185], rotation=rpy_to_matrix(np.radians([20.0, 0.0, 0.0])))
+    scene_html(prototype, position=[0.0, 0.0, 0.185])  # the same position unrotated is reachable
+    with pytest.raises(InputError, match="not a proper rotation"):
+        scene_html(prototype, position=P, rotation=np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(InputError, match=r"shape \(3, 3\) or \(2, 3, 3\)"):
+        scene_html(prototype, path=np.array([P, P]), rotation=np.stack([np.eye(3)] * 3))
+    with pytest.raises(InputError, match="one pose"):
+        render_png("x.png", prototype, np.array([P, P]))
 
 
 def test_external_urls_detects_network() -> None:

@@ -212,10 +212,50 @@ def _point_segment_2d(pt: F64, a: F64, b: F64) -> F64:
     return np.linalg.norm(a + t[..., None] * ab - pt, axis=-1)
 
 
-def cylinder_endpoints(bm: BodyModel, positions: ArrayLike) -> tuple[F64, F64, F64]:
-    """Axis endpoints (N, 6, 3), (N, 6, 3) and unit axes (N, 6, 3) of the leg cylinders, pure translation."""
+def as_rotations(rotations: ArrayLike | None, n: int) -> F64 | None:
+    """Validate platform rotations: None, (3, 3) or (n, 3, 3) proper rotation matrices -> None or (n, 3, 3).
+
+    Raises:
+        InputError: wrong shape, non-finite entries, or a matrix that is not a rotation
+            (``|RᵀR - I| > 1e-9`` or ``det R <= 0``).
+    """
+    if rotations is None:
+        return None
+    r = np.asarray(rotations, dtype=float)
+    if r.ndim == 2:
+        r = r[None]
+    if r.ndim != 3 or r.shape[1:] != (3, 3) or r.shape[0] not in (1, n):
+        raise InputError(f"rotations must have shape (3, 3) or ({n}, 3, 3), got {np.shape(rotations)}")
+    if not np.all(np.isfinite(r)):
+        raise InputError("rotations contain NaN or infinite values")
+    err = np.abs(np.swapaxes(r, -1, -2) @ r - np.eye(3)).max(axis=(-2, -1))
+    det = np.linalg.det(r)
+    bad = (err > 1e-9) | (det <= 0.0)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise InputError(f"rotation {k} is not a proper rotation matrix (|RᵀR - I| = {err[k]:.3g}, "
+                         f"det = {det[k]:.6g}); expected orthonormal with det +1")
+    return np.array(np.broadcast_to(r, (n, 3, 3)))
+
+
+def cylinder_endpoints(bm: BodyModel, positions: ArrayLike,
+                       rotations: ArrayLike | None = None) -> tuple[F64, F64, F64]:
+    """Axis endpoints (N, 6, 3), (N, 6, 3) and unit axes (N, 6, 3) of the leg cylinders, base frame [m].
+
+    Args:
+        bm: body model.
+        positions: platform-centre positions (N, 3) [m].
+        rotations: platform rotations in the base frame, (3, 3) or (N, 3, 3); default identity (pure
+            translation, the nominal 3-UPU). Every cylinder lies on its leg axis B_i -> A_i with
+            ``A_i = p + R a_i``: θ3 (the connector torsion a rotated pose needs) turns the housing and
+            rod about their own axis, which leaves these axisymmetric bodies in place.
+
+    Raises:
+        InputError: bad rotation shape or a matrix that is not a rotation (:func:`as_rotations`).
+    """
     pos = cf.as_positions(positions)
-    v = cf.leg_vectors(bm.geometry, pos)  # (N, 3, 3)
+    rot = as_rotations(rotations, len(pos))
+    v = cf.leg_vectors(bm.geometry, pos, rot)  # (N, 3, 3)
     length = np.linalg.norm(v, axis=-1)
     u = v / length[..., None]
     base = bm.geometry.base_points
@@ -230,6 +270,23 @@ def cylinder_endpoints(bm: BodyModel, positions: ArrayLike) -> tuple[F64, F64, F
     p = base[legs] + off0[..., None] * uk
     q = base[legs] + off1[..., None] * uk
     return p, q, uk
+
+
+def platform_disc_transform(bm: BodyModel, position: ArrayLike, rotation: ArrayLike | None = None) -> F64:
+    """Placement (N, 4, 4) of the platform disc's frame in the base frame (disc axis = column 2).
+
+    Rotation ``R`` (default identity), centre ``p + R (0, 0, z_offset)`` [m].
+    """
+    pos = cf.as_positions(position)
+    rot = as_rotations(rotation, len(pos))
+    t = np.broadcast_to(np.eye(4), (len(pos), 4, 4)).copy()
+    off = np.array([0.0, 0.0, bm.platform.z_offset])
+    if rot is None:
+        t[:, :3, 3] = pos + off
+    else:
+        t[:, :3, :3] = rot
+        t[:, :3, 3] = pos + rot @ off
+    return t
 
 
 def analytic_distances(bm: BodyModel, positions: ArrayLike) -> F64:
@@ -299,9 +356,9 @@ class CoalChecker:
     def distances(self, positions: ArrayLike, rotations: ArrayLike | None = None) -> F64:
         """Signed pair distances (N, P) [m] at platform poses (closed-form joint values; θ3 from the pose)."""
         pos = cf.as_positions(positions)
-        joints = cf.leg_joint_values(self.geometry, pos, rotations)
-        rots = np.broadcast_to(np.eye(3), (len(pos), 3, 3)) if rotations is None else np.broadcast_to(
-            np.asarray(rotations, dtype=float), (len(pos), 3, 3))
+        rot = as_rotations(rotations, len(pos))
+        joints = cf.leg_joint_values(self.geometry, pos, rot)
+        rots = np.broadcast_to(np.eye(3), (len(pos), 3, 3)) if rot is None else rot
         return np.stack([self.distances_q(self.cm.q_from(pos[n], rots[n], joints[n])) for n in range(len(pos))])
 
 

@@ -10,7 +10,11 @@ ZMQ window and keeps the scene tree itself. ``server=True`` uses a real meshcat 
 :func:`external_urls`).
 
 Bodies are drawn from the URDF collision geometry (:mod:`upu_mb.collision`): base and platform
-discs, leg housings and rods; the legs' axes as lines; positions in metres, base frame O(XYZ).
+discs, leg housings and rods, the base triangle as a line; positions in metres, base frame O(XYZ).
+Any pose can be drawn: a platform rotation ``R`` (base frame; default identity, the nominal
+translating 3-UPU) tilts the platform disc and moves the leg ends to ``A_i = p + R a_i`` — the
+backlash case, where the connectors' θ3 is free. θ3 itself turns the housings and rods about their
+own (symmetry) axes and is therefore not visible.
 """
 
 from __future__ import annotations
@@ -26,9 +30,10 @@ import umsgpack
 from numpy.typing import ArrayLike, NDArray
 
 from upu_mb import closed_form as cf
-from upu_mb.collision import BodyModel, body_model
+from upu_mb.collision import BodyModel, as_rotations, body_model, cylinder_endpoints, platform_disc_transform
 from upu_mb.errors import InputError
 from upu_mb.geometry import Geometry
+from upu_mb.rotations import matrix_to_rpy
 
 F64 = NDArray[np.float64]
 _URL = re.compile(r"""(?:src|href)\s*=\s*["']?(https?:)?//|https?://(?!www\.w3\.org)[\w.-]+""", re.I)
@@ -113,26 +118,37 @@ def _cyl_transform(p: F64, q: F64) -> F64:
     return t
 
 
-def _pose_transforms(bm: BodyModel, position: F64) -> dict[str, F64]:
-    from upu_mb.collision import cylinder_endpoints
+_Y_TO_Z = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # meshcat Y-axis disc -> Z-axis disc
 
-    p, q, _ = cylinder_endpoints(bm, position[None])
+
+def _pose_transforms(bm: BodyModel, position: F64, rotation: F64 | None = None) -> dict[str, F64]:
+    """meshcat transforms (4, 4) of the moving bodies at one pose: position (3,) [m], rotation (3, 3) or None."""
+    rot = None if rotation is None else rotation[None]
+    p, q, _ = cylinder_endpoints(bm, position[None], rot)
     out = {c.name: _cyl_transform(p[0, k], q[0, k]) for k, c in enumerate(bm.cylinders)}
-    t = np.eye(4)
-    t[:3, :3] = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # Y-axis disc -> Z-axis disc
-    t[:3, 3] = position + np.array([0.0, 0.0, bm.platform.z_offset])
+    t = platform_disc_transform(bm, position[None], rot)[0]
+    t[:3, :3] = t[:3, :3] @ _Y_TO_Z
     out["platform"] = t
     return out
 
 
-def build_scene(vis: Any, geom: Geometry, position: F64) -> None:
-    """Draw the mechanism at ``position`` [m] into a meshcat ``Visualizer``."""
+def _poses(geom: Geometry, src: ArrayLike, rotation: ArrayLike | None) -> tuple[F64, F64 | None]:
+    """Validated positions (N, 3) and rotations (N, 3, 3) or None, checked inside the leg strokes."""
+    pts = cf.as_positions(src)
+    rots = as_rotations(rotation, len(pts))
+    cf.check_reachable(geom, cf.inverse_kinematics(geom, pts, rots))
+    return pts, rots
+
+
+def build_scene(vis: Any, geom: Geometry, position: F64, rotation: F64 | None = None) -> None:
+    """Draw the mechanism at ``position`` [m] (platform rotation ``rotation`` (3, 3), default identity)
+    into a meshcat ``Visualizer``."""
     import meshcat.geometry as mg
 
     bm = body_model(geom)
     root = vis["upu"]
     base = np.eye(4)
-    base[:3, :3] = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)
+    base[:3, :3] = _Y_TO_Z
     base[2, 3] = bm.base.z_offset
     root["base"].set_object(mg.Cylinder(2 * bm.base.half_height, bm.base.radius),
                             mg.MeshLambertMaterial(color=0x8C8C99, opacity=0.8))
@@ -142,7 +158,7 @@ def build_scene(vis: Any, geom: Geometry, position: F64) -> None:
     for c in bm.cylinders:
         color = 0x4D66B3 if c.kind == "housing" else 0xCCCCD9
         root[c.name].set_object(mg.Cylinder(c.s1 - c.s0, c.radius), mg.MeshLambertMaterial(color=color))
-    for name, t in _pose_transforms(bm, position).items():
+    for name, t in _pose_transforms(bm, position, rotation).items():
         root[name].set_transform(t)
     pts = np.vstack([geom.base_points, geom.base_points[:1]]).T
     root["base_triangle"].set_object(mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=0x222222)))
@@ -165,11 +181,17 @@ def _close(vis: Any, server: bool) -> None:
 
 
 def scene_html(geom: Geometry, position: ArrayLike | None = None, path: ArrayLike | None = None,
-               fps: int = 30, server: bool = False) -> str:
+               fps: int = 30, server: bool = False, rotation: ArrayLike | None = None) -> str:
     """Self-contained HTML of the mechanism at a pose, or animated along a path (N, 3) [m].
 
+    Args:
+        rotation: platform rotation(s) in the base frame: (3, 3) for the pose or for every path
+            sample, or (N, 3, 3) per path sample; default identity (pure translation).
+
     Raises:
-        InputError: both or neither of ``position`` and ``path`` given, bad shapes, unreachable poses.
+        InputError: both or neither of ``position`` and ``path`` given, bad shapes, a matrix that is
+            not a rotation.
+        PoseUnreachable: a pose needs a leg length outside the stroke (leg, length and stroke named).
     """
     from meshcat.animation import Animation
 
@@ -177,19 +199,18 @@ def scene_html(geom: Geometry, position: ArrayLike | None = None, path: ArrayLik
         raise InputError("give exactly one of a pose (position) or a path to view")
     src = position if path is None else path
     assert src is not None
-    pts = cf.as_positions(src)
-    cf.check_reachable(geom, cf.inverse_kinematics(geom, pts))
+    pts, rots = _poses(geom, src, rotation)
     if not isinstance(fps, int) or fps < 1:
         raise InputError(f"fps must be a positive integer, got {fps!r}")
     vis = _new_visualizer(server)
     try:
-        build_scene(vis, geom, pts[0])
+        build_scene(vis, geom, pts[0], None if rots is None else rots[0])
         if len(pts) > 1:
             bm = body_model(geom)
             anim = Animation(default_framerate=fps)
             for k, p in enumerate(pts):
                 with anim.at_frame(vis, k) as frame:
-                    for name, t in _pose_transforms(bm, p).items():
+                    for name, t in _pose_transforms(bm, p, None if rots is None else rots[k]).items():
                         frame["upu"][name].set_transform(t)
             vis.set_animation(anim, play=True, repetitions=0)
         return str(vis.static_html()) if server else vis.window.get_scene()
@@ -198,12 +219,13 @@ def scene_html(geom: Geometry, position: ArrayLike | None = None, path: ArrayLik
 
 
 def write_html(out: str | FsPath, geom: Geometry, position: ArrayLike | None = None,
-               path: ArrayLike | None = None, server: bool = False) -> FsPath:
-    """Write :func:`scene_html` to ``out`` (.html). Raises InputError if it cannot be written."""
+               path: ArrayLike | None = None, server: bool = False, rotation: ArrayLike | None = None) -> FsPath:
+    """Write :func:`scene_html` (``rotation`` as there) to ``out`` (.html). Raises InputError if it cannot
+    be written."""
     o = FsPath(out)
     if o.suffix.lower() != ".html":
         raise InputError(f"view output must be an .html file, got {str(o)!r}")
-    html = scene_html(geom, position, path, server=server)
+    html = scene_html(geom, position, path, server=server, rotation=rotation)
     try:
         o.parent.mkdir(parents=True, exist_ok=True)
         o.write_text(html, encoding="utf-8")
@@ -213,17 +235,23 @@ def write_html(out: str | FsPath, geom: Geometry, position: ArrayLike | None = N
 
 
 def render_png(out: str | FsPath, geom: Geometry, position: ArrayLike, path: ArrayLike | None = None,
-               title: str = "") -> FsPath:
-    """Static matplotlib 3-D rendering (legs as segments, base/platform triangles, optional path) [PNG]."""
+               title: str = "", rotation: ArrayLike | None = None) -> FsPath:
+    """Static matplotlib 3-D rendering (legs as segments, base/platform triangles, optional path) [PNG].
+
+    ``position`` (3,) [m] and ``rotation`` (3, 3) (base frame, default identity) give the drawn pose;
+    ``path`` (N, 3) [m] is drawn as a polyline. Raises PoseUnreachable / InputError as :func:`scene_html`.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    p = cf.as_positions(position)[0]
-    cf.check_reachable(geom, cf.inverse_kinematics(geom, p))
+    pts, rots = _poses(geom, position, rotation)
+    if len(pts) != 1:
+        raise InputError(f"render_png draws one pose: position must have shape (3,), got {np.shape(position)}")
+    p = pts[0]
     b = geom.base_points * 1e3
-    a = cf.platform_points_world(geom, p)[0] * 1e3
+    a = cf.platform_points_world(geom, pts, rots)[0] * 1e3
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
     for tri, col in ((b, "0.4"), (a, "tab:orange")):
@@ -241,7 +269,12 @@ def render_png(out: str | FsPath, geom: Geometry, position: ArrayLike, path: Arr
     allp = np.vstack([b, a])
     span = np.ptp(allp, axis=0)
     ax.set_box_aspect(tuple(np.maximum(span, 1.0)))
-    ax.set_title(title or f"{geom.name}: platform at ({p[0] * 1e3:.1f}, {p[1] * 1e3:.1f}, {p[2] * 1e3:.1f}) mm")
+    if not title:
+        title = f"{geom.name}: platform at ({p[0] * 1e3:.1f}, {p[1] * 1e3:.1f}, {p[2] * 1e3:.1f}) mm"
+        if rots is not None:
+            rpy = np.degrees(matrix_to_rpy(rots[0]))
+            title += f", rpy ({rpy[0]:.2f}, {rpy[1]:.2f}, {rpy[2]:.2f}) deg"
+    ax.set_title(title)
     o = FsPath(out)
     o.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(o, dpi=120, bbox_inches="tight")

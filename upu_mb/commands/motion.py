@@ -216,11 +216,10 @@ def cmd_view(args: argparse.Namespace) -> int:
         if args.pose is None:
             raise InputError("give --pose X Y Z RX RY RZ or --path with --shape/--csv")
         x, y, z, rx, ry, rz = args.pose
-        if max(abs(rx), abs(ry), abs(rz)) > 0:
-            raise InputError(f"view draws the translating mechanism: rotation ({rx:g}, {ry:g}, {rz:g}) deg must be 0")
         pos = np.array([x, y, z]) * 1e-3
-        out = write_html(args.out, geom, position=pos)
+        rot = None if max(abs(rx), abs(ry), abs(rz)) == 0 else rpy_to_matrix(np.radians([rx, ry, rz]))
+        out = write_html(args.out, geom, position=pos, rotation=rot)
         if args.png:
-            render_png(args.png, geom, pos)
+            render_png(args.png, geom, pos, rotation=rot)
     print(f"wrote {out}")
     return 0
