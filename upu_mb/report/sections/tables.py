@@ -1,0 +1,84 @@
+"""Section "Tables I–V": the paper's joint tables beside ours (tables geometry), cell by cell."""
+
+from __future__ import annotations
+
+from upu_mb.report import html as H
+from upu_mb.report.sections._base import Context, SectionResult, Writer, require
+
+ID = "tables"
+TITLE = "Tables I–V: joint values of the five poses of §4"
+VERSION = 1
+DEPENDS: tuple[str, ...] = ("paper_tables",)
+_SYM = {"theta1": "θ1", "theta2": "θ2", "theta3": "θ3", "theta5": "θ5", "theta6": "θ6"}
+
+
+def build(ctx: Context) -> SectionResult:
+    """Each table as printed, ours, the difference and the reason of every differing cell."""
+    pt = require("paper_tables")
+    tg = ctx.tables_geom
+    w = Writer(ID, TITLE)
+    fit = pt.fit_tables_geometry()
+    w.p(f"The paper does not print the geometry behind Tables I–V. It is inferred from the tables themselves: "
+        f"a least-squares fit of b and a to the magnitudes of the printed non-zero cells of Tables II–V "
+        f"(home height held at Table I's z = 100 mm) gives b = {fit.base_side_mm:.1f} ± {fit.sigma_base_mm:.1f} mm, "
+        f"a = {fit.platform_side_mm:.1f} ± {fit.sigma_platform_mm:.1f} mm (rms residual {fit.rms_deg:.3f}°, "
+        f"max {fit.max_abs_deg:.3f}°). The 'tables' preset rounds them: b = {tg.base_side * 1e3:.6g} mm, "
+        f"a = {tg.platform_side * 1e3:.6g} mm, home z = {tg.home_height * 1e3:.6g} mm. Values are ours in our "
+        "convention (pose as printed); 'paper conv.' is ours under the single reading of the paper's conventions "
+        "that reproduces most cells (reversed rotation about Y, leg 2's F1 turned 180° about X1). "
+        "A cell is reproduced when |ours − paper| ≤ half a unit of the last printed digit.")
+    comps = pt.compare_all(tg)
+    all_rows = []
+    n_cells = n_within = n_conv = 0
+    for tc in comps:
+        t = tc.paper
+        w.h3(f"Table {t.number}. {t.title}")
+        w.p(f"Pose: rotation about X, Y, Z = {', '.join(f'{v:g}' for v in t.rotation_deg)}°, "
+            f"translation = {', '.join(f'{v:g}' for v in t.translation_mm)} mm. Leg lengths (ours): "
+            + ", ".join(f"{v:.2f}" for v in tc.ours.leg_lengths_mm) + " mm"
+            + ("" if tc.ours.within_stroke.all() else " — outside the tables geometry's stroke for leg(s) "
+               + ", ".join(str(i + 1) for i in range(3) if not tc.ours.within_stroke[i])
+               + " (the paper computes the pose regardless)."))
+        headers = ["leg"] + [f"{_SYM[c]} paper / ours [deg]" for c in pt.COLUMNS]
+        rows = []
+        for leg in (1, 2, 3):
+            cells = tc.leg_cells(leg)
+            row: list[object] = [str(leg)]
+            for c in cells:
+                cls = "st-reproduced" if c.within else ("st-differs" if c.status != "unexplained"
+                                                        else "st-contradicted")
+                row.append(f'{H.esc(c.printed)} / <span class="{cls}">{c.ours:.3f}</span>')
+            rows.append(row)
+        for c in tc.cells:
+            n_cells += 1
+            n_within += int(c.within)
+            n_conv += int(abs(c.paper_convention - c.paper) <= c.precision + 1e-9)
+            all_rows.append([t.number, c.leg, _SYM[c.column], c.printed, c.paper, c.ours, c.diff,
+                             c.paper_convention, c.precision, c.within, c.status, c.explanation])
+        w.raw(H.table(headers, rows, raw_columns=range(1, 6)))
+        bad = [c for c in tc.cells if not c.within]
+        if bad:
+            w.raw("<ul class='small'>" + "".join(
+                f"<li>leg {c.leg} {_SYM[c.column]}: printed {H.esc(c.printed)}, ours {c.ours:+.4f}, paper conv. "
+                f"{c.paper_convention:+.4f} — <b>{H.esc(c.status)}</b>: {H.esc(c.explanation)}</li>"
+                for c in bad) + "</ul>")
+    w.table("cells", ["table", "leg", "joint", "printed", "paper_deg", "ours_deg", "diff_deg",
+                      "paper_convention_deg", "precision_deg", "within", "status", "explanation"],
+            all_rows, f"All {n_cells} cells: {n_within} reproduced in our convention, {n_conv} in the paper's "
+            "inferred convention (click to unfold).", collapsed=True)
+    # the same poses on the report geometry: U-joint and torsion mobility needed
+    if ctx.geom != tg:
+        w.h3(f"The same poses on the report geometry ({ctx.geom.name})")
+        rows2 = []
+        for num in pt.TABLE_NUMBERS:
+            t = pt.PAPER_TABLES[num]
+            z = ctx.geom.home_height * 1e3 + (t.translation_mm[2] - tg.home_height * 1e3)
+            vals = pt.table_joint_values(ctx.geom, t.rotation_deg, (t.translation_mm[0], t.translation_mm[1], z))
+            for leg in range(3):
+                rows2.append([num, leg + 1, z] + [float(v) for v in vals[leg]])
+        w.table("report_geometry", ["table", "leg", "z_mm", "theta1_deg", "theta2_deg", "theta3_deg",
+                                    "theta5_deg", "theta6_deg"], rows2,
+                "Joint values [deg] for the rotations of Tables I–V, heights shifted to this geometry's home "
+                "(z_table − 100 mm + home z).")
+    w.statement_list(pt.paper_statements(tg))
+    return w.result()
