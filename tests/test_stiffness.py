@@ -127,3 +127,20 @@ def test_bad_pose_and_payload(prototype) -> None:  # type: ignore[no-untyped-def
         platform_stiffness(prototype, np.zeros((2, 3)) + 0.13)
     with pytest.raises(InputError, match="wrench must be 6"):
         platform_stiffness(prototype, [0, 0, 0.13]).deflection([1, 2, 3])
+
+
+def test_radial_arrangement_constraint_singularity_is_a_clear_error() -> None:
+    """Radial first U-joint axes: the Z axis is a rotational singularity; K is singular there."""
+    import pytest as _pytest
+
+    from upu_mb.errors import SingularPose
+    from upu_mb.geometry import load_geometry
+    from upu_mb.stiffness import platform_stiffness, rotational_stiffness_min
+
+    g = load_geometry("prototype").with_arrangement("radial")
+    with _pytest.raises(SingularPose, match="rotational singularity.*constraint couples do not span space"):
+        platform_stiffness(g, g.home_position)
+    with _pytest.raises(SingularPose, match="at pose index 1"):
+        rotational_stiffness_min(g, [g.home_position + np.array([-0.02, 0.0, 0.03]), g.home_position])
+    # off the axis the same arrangement is regular (finite stiffness)
+    assert rotational_stiffness_min(g, [g.home_position + np.array([-0.02, 0.0, 0.03])])[0] > 0

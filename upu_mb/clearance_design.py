@@ -247,17 +247,24 @@ def paper_statements(spacing: float = 0.01) -> list[Statement]:
         fr = full.serial_sum / full.worst
         fs = full.worst / full.rss_p99
         cmd = f"python analysis/clearance_maps.py --geometry {name}"
+        under = [lab for lab, r in (("rz", rz_r), ("rx/ry", rot_r)) if np.nanmin(r) < 1]
+        over = [lab for lab, r in (("rz", rz_r), ("rx/ry", rot_r)) if np.nanmax(r) > 1]
+        if under:
+            why = (f"against the exact closed-loop worst case the serial absolute sum UNDER-estimates "
+                   f"{' and '.join(under)} somewhere in the workspace (ratio < 1: it is not even a bound — the "
+                   "closed loop amplifies concurrent backlash, the legs' couples lying along the inclined legs)"
+                   + (f" and over-estimates {' and '.join(over)} where the ratio exceeds 1" if over else "")
+                   + "; 'exaggerated' holds only against the statistical estimate (next statement)")
+        else:
+            why = ("the serial absolute sum bounds the exact closed-loop worst case everywhere "
+                   f"(min ratio {min(np.nanmin(rz_r), np.nanmin(rot_r)):.2f})")
         out.append(Statement(
             f"clearance.abs_sum_exaggerated.{name}", "§1, §5, §6",
             "the absolute sum of the maximum individual joint errors (refs. [9, 10]) gives a highly "
             "exaggerated figure (torsional backlash only)", "highly exaggerated",
             f"serial sum / exact worst case: rz {np.nanmin(rz_r):.2f}..{np.nanmax(rz_r):.2f}, "
             f"rx/ry {np.nanmin(rot_r):.2f}..{np.nanmax(rot_r):.2f} over {len(pts)} poses",
-            "contradicted" if np.nanmin(rz_r) < 1 else "reproduced",
-            "against the exact closed-loop worst case the serial absolute sum UNDER-estimates the platform "
-            "rotation about Z (the closed loop amplifies concurrent backlash: the legs' couples lie along "
-            "the inclined legs) and over-estimates the tilts moderately; 'exaggerated' holds only "
-            "against the statistical estimate (next statement)", cmd))
+            "contradicted" if under else "reproduced", why, cmd))
         out.append(Statement(
             f"clearance.abs_sum_vs_statistical.{name}", "§1, §5",
             "adding the maximum errors of all joints is a highly unlikely scenario (all joints: backlash, "
@@ -277,8 +284,9 @@ def paper_statements(spacing: float = 0.01) -> list[Statement]:
             f"worst ‖δθ‖ per unit δ: {home.rotation_norm[0, 1]:.2f} at home, max {rot[:, 3].max():.2f} over "
             f"the workspace (min rcond {t.rcond.min():.2g})",
             "reproduced" if rot[:, 3].max() < 10 else "contradicted",
-            "bounded, smooth gains of order 1-3 (criterion: < 10 rad/rad everywhere); but concurrent backlash "
-            "in three connectors rotates the platform by up to this many times δ - not negligible", cmd))
+            f"bounded, smooth gains of {rot[:, 3].min():.2f}..{rot[:, 3].max():.2f} rad/rad over the workspace "
+            "(criterion: < 10 rad/rad everywhere, well-conditioned closure); but concurrent backlash in three "
+            "connectors rotates the platform by up to this many times δ — amplified, not negligible", cmd))
     return out
 
 

@@ -142,6 +142,25 @@ def stiffness_matrices(
     return k_legs.sum(axis=1)
 
 
+def _compliance(k: F64, cond_max: float = 1e12) -> F64:
+    """``K^{-1}`` for stiffness matrices (..., 6, 6); raise :class:`SingularPose` where K is singular.
+
+    A singular K with every leg chain regular means the three legs no longer lock a platform motion:
+    the rotational (constraint) singularity of §3.4 condition (1), e.g. the whole Z axis with the
+    radial U-joint arrangement.
+    """
+    cond = np.linalg.cond(k)
+    bad = ~np.isfinite(cond) | (cond > cond_max)
+    if np.any(bad):
+        idx = np.argwhere(np.atleast_1d(bad))[0]
+        c = float(np.atleast_1d(cond)[tuple(idx)])
+        raise SingularPose("rotational", 1.0 / c if np.isfinite(c) and c > 0 else 0.0, 1.0 / cond_max,
+                           "the platform stiffness matrix is singular: the legs' constraint couples do not "
+                           "span space (n̂1·(n̂2×n̂3) = 0), so some platform rotation is unresisted"
+                           + (f" at pose index {int(idx[0])}" if np.ndim(bad) else ""))
+    return np.asarray(np.linalg.inv(k), dtype=float)
+
+
 @dataclass(frozen=True)
 class Stiffness:
     """Platform stiffness at one pose.
@@ -200,7 +219,7 @@ def platform_stiffness(
     r = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
     k = stiffness_matrices(geom, p, r[None], k_axial, k_torsion, k_ujoint)[0]
     k = 0.5 * (k + k.T)
-    c = np.linalg.inv(k)
+    c = _compliance(k)
     return Stiffness(p[0], r, float(k_axial), float(k_torsion), float(k_ujoint), k, c,
                      np.linalg.inv(c[:3, :3]), np.linalg.inv(c[3:, 3:]))
 
@@ -211,7 +230,7 @@ def rotational_stiffness_min(
 ) -> F64:
     """Smallest eigenvalue (N,) of the effective rotational stiffness ``C_rr^{-1}`` [N·m/rad] (workspace maps)."""
     k = stiffness_matrices(geom, positions, None, k_axial, k_torsion, k_ujoint)
-    c = np.linalg.inv(k)
+    c = _compliance(k)
     crr = 0.5 * (c[:, 3:, 3:] + np.swapaxes(c[:, 3:, 3:], -1, -2))
     return np.asarray(1.0 / np.linalg.eigvalsh(crr)[:, -1], dtype=float)
 

@@ -7,7 +7,7 @@ geometry:
   base_side_mm: 200.0
   platform_side_mm: 100.0
   stroke_min_mm: 115.47005383792516
-  stroke_max_mm: 200.0
+  stroke_max_mm: 165.0
   home_height_mm: 100.0
   encoder_counts_per_turn: 4000.0
   screw_lead_mm: 1.0
