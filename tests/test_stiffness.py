@@ -138,7 +138,7 @@ def test_radial_arrangement_constraint_singularity_is_a_clear_error() -> None:
     from upu_mb.stiffness import platform_stiffness, rotational_stiffness_min
 
     g = load_geometry("prototype").with_arrangement("radial")
-    with _pytest.raises(SingularPose, match="rotational singularity.*constraint couples do not span space"):
+    with _pytest.raises(SingularPose, match=r"rotational singularity.*constraint couples do not span space"):
         platform_stiffness(g, g.home_position)
     with _pytest.raises(SingularPose, match="at pose index 1"):
         rotational_stiffness_min(g, [g.home_position + np.array([-0.02, 0.0, 0.03]), g.home_position])
