@@ -221,7 +221,8 @@ def platform_stiffness(
     k = 0.5 * (k + k.T)
     c = _compliance(k)
     return Stiffness(p[0], r, float(k_axial), float(k_torsion), float(k_ujoint), k, c,
-                     np.asarray(np.linalg.inv(c[:3, :3]), dtype=float), np.asarray(np.linalg.inv(c[3:, 3:]), dtype=float))
+                     np.asarray(np.linalg.inv(c[:3, :3]), dtype=float),
+                     np.asarray(np.linalg.inv(c[3:, 3:]), dtype=float))
 
 
 def rotational_stiffness_min(
