@@ -89,8 +89,11 @@ def test_prediction_and_statements(prototype) -> None:  # type: ignore[no-untype
     st = {s.key: s for s in paper_statements(prototype, pred)}
     assert set(st) == {"tracking.repeatability", "tracking.accuracy", "tracking.resolution",
                        "stiffness.rotational_by_torsion"}
-    rep = pred.repeat.p95.max()
-    assert st["tracking.repeatability"].status == ("reproduced" if rep <= 10e-6 else "differs")
+    # a prediction that rests on an assumed backlash is not a reproduction: the statement says so and
+    # gives the backlash that the paper's measured figure implies
+    assert st["tracking.repeatability"].status == "not reproducible"
+    assert st["tracking.accuracy"].status == "not reproducible"
+    assert f"{np.degrees(pred.allowable_backlash_repeat):.4g}°" in st["tracking.repeatability"].ours
     assert st["stiffness.rotational_by_torsion"].status == "reproduced"
     assert "0.25 µm" in st["tracking.resolution"].ours
 

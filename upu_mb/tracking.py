@@ -328,15 +328,18 @@ def paper_statements(geom: Geometry, prediction: TrackingPrediction | None = Non
     cmd = "python analysis/tracking_accuracy.py --out out/"
     return [
         Statement("tracking.repeatability", "§5, Fig. 16", "most repeatability readings within ±10 µm (X, Y, Z)",
-                  "±10 µm", f"±{rep * 1e6:.2f} µm (p95, worst axis)",
-                  "reproduced" if rep <= PAPER_REPEATABILITY else "differs",
-                  f"prediction under {assume}; allowable θ3 backlash for ±10 µm: "
-                  f"{math.degrees(pred.allowable_backlash_repeat):.4g}°", cmd),
+                  "±10 µm", f"±{rep * 1e6:.2f} µm (p95, worst axis) at an assumed backlash; ±10 µm holds for θ3 "
+                  f"backlash ≤ {math.degrees(pred.allowable_backlash_repeat):.4g}° per connector",
+                  "not reproducible",
+                  "the paper gives no backlash or clearance figure for the prototype, so a predicted repeatability "
+                  f"rests on an assumption (here {assume}); what the model can say is the backlash the measured "
+                  "±10 µm implies, given above", cmd),
         Statement("tracking.accuracy", "§5, Figs. 17-18", "trajectory following accuracy within 30 µm",
-                  "30 µm", f"{acc * 1e6:.2f} µm (max in-plane, 5 shapes)",
-                  "reproduced" if acc <= PAPER_ACCURACY else "differs",
-                  f"prediction under {assume}; allowable θ3 backlash for 30 µm: "
-                  f"{math.degrees(pred.allowable_backlash_accuracy):.4g}°; calibration errors not modelled", cmd),
+                  "30 µm", f"{acc * 1e6:.2f} µm (max in-plane, 5 shapes) at an assumed backlash; 30 µm holds for "
+                  f"θ3 backlash ≤ {math.degrees(pred.allowable_backlash_accuracy):.4g}° per connector",
+                  "not reproducible",
+                  f"prediction under {assume}; the paper gives no backlash figure, and calibration errors, thermal "
+                  "drift and servo following error (probably most of a measured 30 µm) are not modelled", cmd),
         Statement("tracking.resolution", "§5", "4000 counts/turn on a 1 mm lead give high control resolution",
                   "4000 counts/turn, 1 mm lead", f"{res_leg * 1e6:.3g} µm per count per leg; platform "
                   f"≤ {res_plat * 1e6:.3g} µm per count (worst axis, targets)", "reproduced",

@@ -592,7 +592,8 @@ def paper_statements(geom: Geometry) -> list[Statement]:
     """§5 workspace statements of the paper beside ours (stroke-only workspace)."""
     ex = extents(geom)
     zr = ex.z
-    z0, z1 = (v * 1e3 for v in zr.from_home)
+    z0, z1 = (v * 1e3 + 0.0 for v in zr.from_home)  # + 0.0: no "-0.00" for a bottom at home
+    z0 = 0.0 if abs(z0) < 5e-3 else z0
     at_xmax = section(geom, ex.z_at["x_max"])
     cmd = "upu-mb workspace --json"
     h = geom.home_height
