@@ -1,0 +1,41 @@
+"""Every module's paper statements are well formed; a non-reproduced one always says why."""
+
+from __future__ import annotations
+
+import typing
+
+import pytest
+
+from upu_mb import conditioning, paper_tables, sensitivity, singularity, tracking, workspace
+from upu_mb.geometry import load_geometry
+from upu_mb.statements import Statement, Status
+
+STATUSES = set(typing.get_args(Status))
+
+
+@pytest.fixture(scope="module")
+def statements() -> list[Statement]:
+    g = load_geometry("prototype")
+    out: list[Statement] = []
+    for mod in (workspace, sensitivity, singularity, conditioning):
+        out += mod.paper_statements(g)
+    out += paper_tables.paper_statements(load_geometry("tables"))
+    out += tracking.paper_statements(g)
+    return out
+
+
+def test_statements_are_well_formed(statements: list[Statement]) -> None:
+    keys = [s.key for s in statements]
+    assert len(keys) == len(set(keys)), "statement keys must be unique"
+    for s in statements:
+        assert s.status in STATUSES, s.key
+        assert s.paper and s.ours and s.statement, s.key
+        if s.status != "reproduced":
+            assert len(s.reason) > 20, f"{s.key}: a {s.status} statement must say why"
+
+
+def test_known_disagreements_are_reported(statements: list[Statement]) -> None:
+    by_key = {s.key: s for s in statements}
+    assert by_key["singularity.cylinder_diameter"].status == "differs"
+    assert "579.660" in by_key["singularity.cylinder_diameter"].ours
+    assert by_key["workspace.z_range"].status == "differs"
