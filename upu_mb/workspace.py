@@ -259,8 +259,9 @@ class ZRange:
 
     @property
     def from_home(self) -> tuple[float, float]:
-        """(z_min, z_max) measured from the home height [m]."""
-        return self.z_min - self.home_height, self.z_max - self.home_height
+        """(z_min, z_max) measured from the home height [m] (a bisection residual below 1 nm reads as 0)."""
+        lo, hi = self.z_min - self.home_height, self.z_max - self.home_height
+        return (0.0 if abs(lo) < 1e-9 else lo), (0.0 if abs(hi) < 1e-9 else hi)
 
 
 @functools.lru_cache(maxsize=32)
