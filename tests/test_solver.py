@@ -10,7 +10,7 @@ from upu_mb.errors import ClosureNotConverged, InputError, PoseUnreachable
 from upu_mb.geometry import Geometry, load_geometry
 from upu_mb.model import ClosedLoopModel, build_model
 from upu_mb.rotations import rot_z
-from upu_mb.solver import solve_forward, solve_pose, solve_pose_sweep
+from upu_mb.solver import solve_forward, solve_forward_sweep, solve_pose, solve_pose_sweep
 
 from helpers import random_workspace_poses, random_workspace_positions
 
@@ -109,3 +109,18 @@ def test_bad_inputs(cm: ClosedLoopModel, prototype: Geometry) -> None:
         solve_pose_sweep(cm, np.array([[0, 0, 0.1], [0, 0, 0.3]]))
     with pytest.raises(ClosureNotConverged, match="after 0 iterations"):
         solve_pose(cm, [0.02, 0.0, 0.15], max_iter=0)
+
+
+def test_forward_sweep_follows_the_warm_start_branch(cm: ClosedLoopModel, prototype: Geometry) -> None:
+    t = np.linspace(0, 2 * np.pi, 60)
+    pos = np.stack([0.02 * np.cos(t), 0.02 * np.sin(t), 0.11 + 0.01 * np.sin(2 * t)], 1)
+    lens = cf.inverse_kinematics(prototype, pos)
+    up = solve_forward_sweep(cm, lens)
+    np.testing.assert_allclose([s.position for s in up], pos, atol=1e-9)
+    down_start = cm.q_from(pos[0] * [1, 1, -1], None, cf.leg_joint_values(prototype, pos[0] * [1, 1, -1])[0])
+    down = solve_forward_sweep(cm, lens, q0=down_start)
+    np.testing.assert_allclose([s.position for s in down], pos * [1, 1, -1], atol=1e-9)
+    with pytest.raises(PoseUnreachable, match="sweep sample 2"):
+        solve_forward_sweep(cm, np.vstack([lens[:2], [[0.3, 0.2, 0.2]]]))
+    with pytest.raises(InputError, match=r"theta3 must have shape \(60, 3\)"):
+        solve_forward_sweep(cm, lens, theta3=np.zeros(3))

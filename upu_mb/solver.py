@@ -296,3 +296,39 @@ def solve_pose_sweep(
         out.append(sol)
         q_prev2, q_prev = q_prev, sol.q
     return out
+
+
+def solve_forward_sweep(
+    cm: ClosedLoopModel,
+    lengths: ArrayLike,
+    theta3: ArrayLike | None = None,
+    q0: ArrayLike | None = None,
+    tol: float = DEFAULT_TOL,
+    max_iter: int = DEFAULT_MAX_ITER,
+) -> list[ForwardSolution]:
+    """Forward kinematics along a sweep of leg lengths (N, 3) [m], each solve warm-started from the last.
+
+    Args:
+        lengths: (N, 3) leg lengths [m].
+        theta3: (N, 3) torsion angles held fixed [rad], or None (locked at 0).
+        q0: warm start of the first sample (home if None); the sweep stays on its assembly branch.
+
+    Raises:
+        InputError: bad shapes; PoseUnreachable (with the sample index) before any solve;
+        ClosureNotConverged / SingularPose as :func:`solve_forward`.
+    """
+    lens = np.asarray(lengths, dtype=float)
+    if lens.ndim != 2 or lens.shape[1] != 3 or not np.all(np.isfinite(lens)):
+        raise InputError(f"lengths must be a finite array of shape (N, 3) [m], got shape {lens.shape}")
+    th3 = None if theta3 is None else np.asarray(theta3, dtype=float)
+    if th3 is not None and th3.shape != lens.shape:
+        raise InputError(f"theta3 must have shape {lens.shape}, got {th3.shape}")
+    for n in range(len(lens)):
+        _check_lengths(cm, lens[n], f"sweep sample {n}")
+    out: list[ForwardSolution] = []
+    q = None if q0 is None else np.asarray(q0, dtype=float)
+    for n in range(len(lens)):
+        sol = solve_forward(cm, lens[n], None if th3 is None else th3[n], q, tol, max_iter)
+        out.append(sol)
+        q = sol.q
+    return out
