@@ -20,21 +20,16 @@ from upu_mb.errors import InputError
 from upu_mb.geometry import load_geometry
 from upu_mb.paper_tables import (
     COLUMNS,
-    OURS,
-    PAPER_CONVENTION,
     PAPER_TABLES,
     compare_table,
-    count_within,
-    fit_alternatives,
-    fit_residuals,
     min_row_rotation_deg,
     our_table,
     paper_statements,
+    platform_side_matching,
     pose_from_table,
     printed_precision,
-    rank_conventions,
-    table2_delta_solutions_mm,
     table_joint_values,
+    tables_geometry,
 )
 from upu_mb.rotations import rot_x, rot_y, rot_z, rotation_angle
 
@@ -49,11 +44,6 @@ def tables():
 @pytest.fixture(scope="module")
 def comps(tables):
     return {n: compare_table(tables, n) for n in PAPER_TABLES}
-
-
-@pytest.fixture(scope="module")
-def fits():
-    return fit_alternatives()
 
 
 def _status(comps, num):
@@ -83,47 +73,7 @@ def test_bad_table_and_pose():
         table_joint_values(g, [0, 0, math.nan], [0, 0, 100])
 
 
-# ------------------------------------------------------------------ geometry inference
-def test_table2_alone_has_two_delta_solutions():
-    d1, d2 = table2_delta_solutions_mm()
-    assert d1 == pytest.approx(57.753, abs=1e-3)
-    assert d2 == pytest.approx(259.728, abs=1e-3)
-
-
-def test_fit_agrees_with_preset(tables, fits):
-    best = fits[0]
-    assert best.success
-    assert best.rotation_signs == (1, -1, 1) and best.delta_mm is None
-    b, a = tables.base_side * 1e3, tables.platform_side * 1e3
-    # the preset's round values lie within 1σ of the fit ...
-    assert abs(best.base_side_mm - b) < best.sigma_base_mm
-    assert abs(best.platform_side_mm - a) < best.sigma_platform_mm
-    # ... and cost < 0.001° rms of residual
-    r = fit_residuals(b, a, best.rotation_signs)
-    assert np.sqrt(np.mean(r**2)) - best.rms_deg < 1e-3
-    assert best.rms_deg == pytest.approx(0.0309, abs=5e-4)
-    assert tables.home_height == pytest.approx(0.1, abs=1e-15)
-    assert tables.home_length == pytest.approx(tables.stroke_min, rel=1e-12)  # home at stroke_min (§4)
-
-
-def test_fit_rejects_alternatives(fits):
-    best = fits[0]
-    large = [f for f in fits if f.delta_mm is not None]
-    assert len(large) == 4 and min(f.rms_deg for f in large) > 30 * best.rms_deg
-    others = [f for f in fits[1:] if f.delta_mm is None]
-    assert min(f.rms_deg for f in others) > 3 * best.rms_deg
-
-
-def test_large_delta_branch_fails_table5_theta3():
-    # θ3 of Table V ≈ 5° sin(e): Δ ≈ 260 mm gives e ≈ 21°, θ3 ≈ 1.8° whatever a is (printed 4.34°)
-    d2 = table2_delta_solutions_mm()[1]
-    for a in (20.0, 100.0, 200.0):
-        from upu_mb.paper_tables import tables_geometry
-        g = tables_geometry(a + d2 * math.sqrt(3.0), a)
-        th3 = table_joint_values(g, (0, 0, 5), (0, 0, 100))[:, 2]
-        assert np.allclose(th3, 1.80, atol=0.01)
-
-
+# ------------------------------------------------------------------ stroke of the preset
 def test_preset_admits_table2_height(tables):
     assert our_table(tables, "II").within_stroke.all()
 
@@ -152,7 +102,6 @@ def test_table_III_claims(comps, tables):
     t = PAPER_TABLES["III"]
     assert min_row_rotation_deg(t.values_deg[0], [0, 0, 0.05, 0.5, 0.5]) > 5.1
     for b, a in ((200, 100), (329, 78), (400, 50)):
-        from upu_mb.paper_tables import tables_geometry
         q = table_joint_values(tables_geometry(b, a), (5, 0, 0), (0, 0, 100))
         assert np.allclose(q[0, :2], 0, atol=1e-12)
     # leg 2: under our convention θ5 is reproduced; under the leg-2 flip θ1 is: no frame fits both
@@ -199,21 +148,8 @@ def test_table_V_claims(comps, tables):
     q2 = table_joint_values(tables, (0, 0, 0), (0, 0, 150))
     assert flip[0] * q2[1, 0] == pytest.approx(-8.95, abs=0.005)
     # θ6 = 0.25 is not an Euler-order artefact: it needs a platform side far from the fit
-    from upu_mb.paper_tables import platform_side_matching
     side = platform_side_matching("V", 1, "theta6", 0.25)
     assert side is not None and side[1] > 150.0
-
-
-def test_convention_ranking(tables):
-    ranked = rank_conventions(tables)
-    best, n = ranked[0]
-    assert best.rotation_signs == PAPER_CONVENTION.rotation_signs
-    assert best.leg_frames == PAPER_CONVENTION.leg_frames
-    assert n == 44 and ranked[1][1] < n  # unique best, 44 of the 60 cells of Tables II–V
-    assert count_within(tables, OURS) == 37
-    # the best reading with the same frame for every leg (what 3-fold symmetry demands)
-    uniform = max(m for c, m in ranked if len(set(c.leg_frames)) == 1)
-    assert uniform == 41
 
 
 def test_every_differing_cell_has_a_reason(comps):
@@ -289,24 +225,6 @@ def test_pinocchio_solver_gives_the_same_tables(tables):
         assert np.allclose(sol.joints[:, [0, 1, 2, 4, 5]], ours, atol=1e-9), num
         assert sol.residual < 1e-10
         assert COLUMNS == ("theta1", "theta2", "theta3", "theta5", "theta6")
-
-
-def test_fit_script_agrees_with_preset(tmp_path, capsys):
-    import runpy
-    import sys
-    argv = sys.argv
-    try:
-        sys.argv = ["fit_tables_geometry.py", "--out", str(tmp_path)]
-        with pytest.raises(SystemExit) as exc:
-            runpy.run_path(str(ROOT / "analysis" / "fit_tables_geometry.py"), run_name="__main__")
-        assert exc.value.code == 0
-    finally:
-        sys.argv = argv
-    out = capsys.readouterr().out
-    assert "Preset 'tables': b = 200.000 mm, a = 100.000 mm" in out
-    rows = (tmp_path / "fit_alternatives.csv").read_text(encoding="utf-8").splitlines()
-    assert rows[0].startswith("sign_x,sign_y,sign_z,branch,b_mm") and len(rows) == 9
-    assert rows[1].endswith("True")
 
 
 def test_table5_theta6_is_not_an_euler_order_artefact(tables):

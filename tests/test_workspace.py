@@ -1,4 +1,7 @@
-"""Tests of upu_mb.workspace: exact sections vs grids, constraints, bad input, paper statements."""
+"""Tests of upu_mb.workspace: exact sections vs grids, constraints, bad input, paper statements.
+
+The exact candidate method, z range and extents themselves: tests/test_workspace_sections.py.
+"""
 
 from __future__ import annotations
 
@@ -19,23 +22,6 @@ def test_stroke_mask_matches_inverse_kinematics(prototype, rng):
     lens = cf.inverse_kinematics(prototype, p)
     ref = np.all((lens >= prototype.stroke_min) & (lens <= prototype.stroke_max), axis=1)
     np.testing.assert_array_equal(ws.stroke_mask(prototype, p), ref)
-
-
-def test_z_range_closed_form(prototype):
-    zr = ws.z_range(prototype)
-    assert zr.z_min == pytest.approx(prototype.home_height, abs=1e-8)
-    assert zr.z_max == pytest.approx(math.sqrt(prototype.stroke_max**2 - prototype.radius_difference**2), abs=1e-8)
-
-
-def test_extents_closed_forms(prototype):
-    """x reach ±(lmax² - lmin²)/(√3 (b - a)), y reach ±(lmax² - lmin²)/(2 (b - a)) (vertices of 3 limits)."""
-    g = prototype
-    ex = ws.extents(g)
-    k = g.stroke_max**2 - g.stroke_min**2
-    assert ex.x_max == pytest.approx(k / (math.sqrt(3) * (g.base_side - g.platform_side)), abs=1e-7)
-    assert ex.x_min == pytest.approx(-ex.x_max, abs=1e-7)
-    assert ex.y_max == pytest.approx(k / (2 * (g.base_side - g.platform_side)), abs=1e-7)
-    assert ex.y_min == pytest.approx(-ex.y_max, abs=1e-7)
 
 
 def test_exact_section_agrees_with_fine_grid(prototype):

@@ -9,11 +9,9 @@ Positions are platform-centre positions ``p`` in the base frame O(XYZ) [m], pure
 * optionally the leg cylinders keep a clearance: the segment-segment distance between every pair of
   leg axes ``B_i A_i`` minus ``2 * leg_radius`` is at least ``min_clearance``.
 
-Exact method (stroke only): a horizontal section at height ``z`` is the set of ``(x, y)`` inside three
-discs of radius ``sqrt(l_max² - z²)`` and outside three discs of radius ``sqrt(l_min² - z²)``, all
-centred on ``-c_i``. Its boundary is made of arcs of those six circles, so every extreme point in x or
-y is either the axis-extreme point of a circle or an intersection of two circles: the extents follow
-exactly from that finite candidate set. With the optional constraints the sections are evaluated on
+Stroke-only sections are exact: the circle-candidate method, the height range and the global extents
+live in :mod:`upu_mb.workspace_sections` (re-exported here: :class:`ZRange`, :func:`z_range`,
+:class:`Extents`, :func:`extents`). With the optional constraints the sections are evaluated on
 a grid (resolution reported).
 
 Grids are evaluated in chunks (z-slabs) with separable broadcasting for the stroke test; the boolean
@@ -23,7 +21,6 @@ estimate), or not at all with ``keep_mask=False`` (streaming: count, volume and 
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -35,12 +32,12 @@ from upu_mb import closed_form as cf
 from upu_mb.errors import InputError
 from upu_mb.geometry import Geometry
 from upu_mb.statements import Statement
+from upu_mb.workspace_sections import Extents, ZRange, extents, section_candidates, z_range
 
 F64 = NDArray[np.float64]
 BoolArr = NDArray[np.bool_]
 #: leg pairs (0-based) used for the clearance test
 LEG_PAIRS: tuple[tuple[int, int], ...] = ((0, 1), (1, 2), (2, 0))
-_TOL = 1e-9  # [m] feasibility tolerance of the exact (candidate) method
 
 
 @dataclass(frozen=True)
@@ -169,49 +166,7 @@ def binding_constraints(geom: Geometry, p: ArrayLike, tol: float = 1e-7) -> list
     return out
 
 
-# --------------------------------------------------------------------------- exact sections
-def _circles(geom: Geometry, z: float) -> tuple[F64, F64]:
-    """Centres (6, 2) and radii (6,) of the stroke circles at height z (radius < 0 -> absent)."""
-    centres = -geom.leg_offsets[:, :2]
-    r_out = math.sqrt(geom.stroke_max**2 - z * z) if geom.stroke_max > abs(z) else -1.0
-    r_in = math.sqrt(geom.stroke_min**2 - z * z) if geom.stroke_min > abs(z) else -1.0
-    return np.vstack([centres, centres]), np.array([r_out] * 3 + [r_in] * 3)
-
-
-def _section_candidates(geom: Geometry, z: float) -> F64:
-    """Feasible candidate extreme points (M, 2) of the stroke section at height z [m]."""
-    cen, rad = _circles(geom, z)
-    if rad[0] < 0:
-        return np.empty((0, 2))
-    pts = []
-    axes = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    for c, r in zip(cen, rad, strict=True):
-        if r > 0:
-            nc = float(np.hypot(*c))
-            radial = c / nc if nc > 0 else np.array([1.0, 0.0])
-            pts.append(c + r * np.vstack([axes, radial, -radial]))
-    for i in range(6):
-        for j in range(i + 1, 6):
-            if rad[i] <= 0 or rad[j] <= 0:
-                continue
-            d = cen[j] - cen[i]
-            dist = float(np.hypot(*d))
-            if dist < 1e-15 or dist > rad[i] + rad[j] or dist < abs(rad[i] - rad[j]):
-                continue
-            a = (rad[i] ** 2 - rad[j] ** 2 + dist**2) / (2 * dist)
-            h = math.sqrt(max(rad[i] ** 2 - a * a, 0.0))
-            m = cen[i] + a * d / dist
-            perp = np.array([-d[1], d[0]]) / dist
-            pts.append(np.vstack([m + h * perp, m - h * perp]))
-    if not pts:
-        return np.empty((0, 2))
-    cand = np.vstack(pts)
-    l2 = ((cand[:, None, :] - cen[None, :3, :]) ** 2).sum(axis=2) + z * z
-    ok = np.all((l2 >= geom.stroke_min**2 - 2 * geom.stroke_min * _TOL)
-                & (l2 <= geom.stroke_max**2 + 2 * geom.stroke_max * _TOL), axis=1)
-    return cand[ok]
-
-
+# --------------------------------------------------------------------------- sections
 @dataclass(frozen=True)
 class Section:
     """Horizontal section of the workspace at height ``z`` (base frame).
@@ -245,50 +200,6 @@ class Section:
         return self.z - self.geometry.home_height
 
 
-def _z_nonempty(geom: Geometry, z: float) -> bool:
-    return len(_section_candidates(geom, z)) > 0
-
-
-@dataclass(frozen=True)
-class ZRange:
-    """Height range of the stroke workspace (exact up to ``tol``), base frame [m]."""
-
-    z_min: float
-    z_max: float
-    home_height: float
-
-    @property
-    def from_home(self) -> tuple[float, float]:
-        """(z_min, z_max) measured from the home height [m]; |value| < 10 nm (the reach the 1 nm stroke
-        tolerance adds, plus bisection residual) reads as 0."""
-        lo, hi = self.z_min - self.home_height, self.z_max - self.home_height
-        return (0.0 if abs(lo) < 1e-8 else lo), (0.0 if abs(hi) < 1e-8 else hi)
-
-
-@functools.lru_cache(maxsize=32)
-def z_range(geom: Geometry, tol: float = 1e-10) -> ZRange:
-    """Lowest and highest reachable heights (z > 0, stroke only) by scan + bisection [m]."""
-    zs = np.linspace(1e-9, geom.stroke_max, 1001)
-    ne = np.array([_z_nonempty(geom, float(z)) for z in zs])
-    if not ne.any():  # pragma: no cover - a valid geometry always reaches its home
-        raise InputError(f"geometry {geom.name!r} has an empty workspace")
-    idx = np.flatnonzero(ne)
-
-    def bisect(lo: float, hi: float, lo_in: bool) -> float:
-        while hi - lo > tol:
-            mid = 0.5 * (lo + hi)
-            if _z_nonempty(geom, mid) == lo_in:
-                lo = mid
-            else:
-                hi = mid
-        return lo if lo_in else hi
-
-    z_lo = float(zs[idx[0]]) if idx[0] == 0 else bisect(float(zs[idx[0] - 1]), float(zs[idx[0]]), False)
-    z_hi = float(zs[idx[-1]]) if idx[-1] == len(zs) - 1 else bisect(float(zs[idx[-1]]),
-                                                                     float(zs[idx[-1] + 1]), True)
-    return ZRange(z_lo, z_hi, geom.home_height)
-
-
 def section(geom: Geometry, z: float, constraints: Constraints | None = None,
             resolution: float = 2.5e-4) -> Section:
     """Section of the workspace at base-frame height ``z`` [m].
@@ -318,7 +229,7 @@ def section(geom: Geometry, z: float, constraints: Constraints | None = None,
 def _exact_section(geom: Geometry, z: float) -> Section:
     """Exact stroke-only section at ``z`` (no range check)."""
     cons = Constraints()
-    cand = _section_candidates(geom, z)
+    cand = section_candidates(geom, z)
     if len(cand) == 0:  # pragma: no cover - guarded by z_range
         raise InputError(f"section at z = {z * 1e3:.3f} mm is empty")
     names = {"x_min": (0, np.argmin), "x_max": (0, np.argmax), "y_min": (1, np.argmin),
@@ -361,60 +272,6 @@ def section_from_home(geom: Geometry, z_from_home: float, constraints: Constrain
                       resolution: float = 2.5e-4) -> Section:
     """:func:`section` at a height measured from the home posture [m] (the paper's §5 convention)."""
     return section(geom, geom.home_height + z_from_home, constraints, resolution)
-
-
-# --------------------------------------------------------------------------- global extents
-@dataclass(frozen=True)
-class Extents:
-    """Exact extents of the stroke workspace and the heights where they occur [m].
-
-    Attributes:
-        x_min, x_max, y_min, y_max: extreme coordinates over all heights [m].
-        rho_max: largest distance from the Z axis [m].
-        z_at: dict extent name -> base-frame height where it occurs [m].
-        z: the height range.
-    """
-
-    geometry: Geometry
-    x_min: float
-    x_max: float
-    y_min: float
-    y_max: float
-    rho_max: float
-    z_at: dict[str, float]
-    z: ZRange
-
-
-@functools.lru_cache(maxsize=32)
-def extents(geom: Geometry, n_scan: int = 400) -> Extents:
-    """Extents of the stroke workspace: scan of exact sections then bounded refinement."""
-    from scipy.optimize import minimize_scalar
-
-    zr = z_range(geom)
-    zs = np.linspace(zr.z_min, zr.z_max, n_scan)
-    keys = ("x_min", "x_max", "y_min", "y_max", "rho_max")
-    sign = {"x_min": 1.0, "x_max": -1.0, "y_min": 1.0, "y_max": -1.0, "rho_max": -1.0}
-
-    axis_of = {"x_min": 0, "x_max": 0, "y_min": 1, "y_max": 1}
-
-    def f(zv: float, k: str) -> float:
-        cand = _section_candidates(geom, float(zv))
-        if len(cand) == 0:
-            return math.inf
-        if k == "rho_max":
-            return float(-np.max(np.hypot(cand[:, 0], cand[:, 1])))
-        return float(np.min(sign[k] * cand[:, axis_of[k]]))
-
-    vals = {k: np.array([f(z, k) for z in zs]) for k in keys}
-    best, z_at = {}, {}
-    for k in keys:
-        i = int(np.argmin(vals[k]))
-        lo, hi = zs[max(i - 1, 0)], zs[min(i + 1, n_scan - 1)]
-        res = minimize_scalar(lambda zv, k=k: f(zv, k), bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-9})
-        zb, vb = (float(res.x), float(res.fun)) if res.fun <= vals[k][i] else (float(zs[i]), float(vals[k][i]))
-        best[k], z_at[k] = sign[k] * vb, zb
-    return Extents(geom, best["x_min"], best["x_max"], best["y_min"], best["y_max"], best["rho_max"], z_at, zr)
 
 
 # --------------------------------------------------------------------------- grids
@@ -632,3 +489,11 @@ def paper_statements(geom: Geometry) -> list[Statement]:
             "the ±Y reach is constant over a band of heights (legs 2 or 3 at max and min length)", cmd),
     ]
     return out
+
+
+__all__ = [
+    "LEG_PAIRS", "Constraints", "Envelope", "Extents", "Section", "WorkspaceGrid", "ZRange", "binding_constraints",
+    "constraints_from_geometry", "envelope_points", "evaluate_grid", "extents", "grid_axes", "leg_clearances",
+    "paper_statements", "reachable_mask", "section", "section_from_home", "segment_distance", "stroke_mask",
+    "z_range",
+]

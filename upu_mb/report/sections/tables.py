@@ -8,16 +8,17 @@ from upu_mb.report.sections._base import Context, SectionResult, Writer, require
 ID = "tables"
 TITLE = "Tables I–V: joint values of the five poses of §4"
 VERSION = 1
-DEPENDS: tuple[str, ...] = ("paper_tables",)
+DEPENDS: tuple[str, ...] = ("paper_tables", "tables_fit")
 _SYM = {"theta1": "θ1", "theta2": "θ2", "theta3": "θ3", "theta5": "θ5", "theta6": "θ6"}
 
 
 def build(ctx: Context) -> SectionResult:
     """Each table as printed, ours, the difference and the reason of every differing cell."""
     pt = require("paper_tables")
+    tf = require("tables_fit")
     tg = ctx.tables_geom
     w = Writer(ID, TITLE)
-    fit = pt.fit_tables_geometry()
+    fit = tf.fit_tables_geometry()
     w.p(f"The paper does not print the geometry behind Tables I–V. It is inferred from the tables themselves: "
         f"a least-squares fit of b and a to the magnitudes of the printed non-zero cells of Tables II–V "
         f"(home height held at Table I's z = 100 mm) gives b = {fit.base_side_mm:.1f} ± {fit.sigma_base_mm:.1f} mm, "
