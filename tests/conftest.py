@@ -23,3 +23,8 @@ def prototype() -> Geometry:
 @pytest.fixture()
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session")
+def tables() -> Geometry:
+    return load_geometry("tables")

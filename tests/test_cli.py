@@ -54,3 +54,13 @@ def test_upu_errors_and_interrupts_become_exit_codes(monkeypatch: pytest.MonkeyP
     assert main(["urdf", "--out", str(tmp_path)]) == 130
     assert "interrupted" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_int_at_least() -> None:
+    from upu_mb.cli import int_at_least
+
+    assert int_at_least(2)("7") == 7
+    with pytest.raises(argparse.ArgumentTypeError, match="must be >= 2, got '1'"):
+        int_at_least(2)("1")
+    with pytest.raises(argparse.ArgumentTypeError, match="not an integer: '2.5'"):
+        int_at_least(1)("2.5")

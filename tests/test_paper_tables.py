@@ -37,11 +37,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def tables():
-    return load_geometry("tables")
-
-
-@pytest.fixture(scope="module")
 def comps(tables):
     return {n: compare_table(tables, n) for n in PAPER_TABLES}
 

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from upu_mb.geometry import load_geometry
 from upu_mb.paper_tables import (
     OURS,
     PAPER_CONVENTION,
@@ -25,11 +24,6 @@ from upu_mb.paper_tables import (
 from upu_mb.tables_fit import fit_alternatives, fit_residuals, rank_conventions
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def tables():
-    return load_geometry("tables")
 
 
 @pytest.fixture(scope="module")

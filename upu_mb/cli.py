@@ -12,7 +12,7 @@ import importlib
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from upu_mb.errors import UpuError
@@ -52,6 +52,21 @@ def nonnegative_float(text: str) -> float:
     if val < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
     return val
+
+
+def int_at_least(minimum: int) -> Callable[[str], int]:
+    """argparse type factory: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            val = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if val < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {text!r}")
+        return val
+
+    return parse
 
 
 def add_geometry_arg(p: argparse.ArgumentParser) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from upu_mb.clearance_bounds import Bound, Estimate, WorstCaseProblem, clearance_bounds, worst_case_cvxpy
 from upu_mb.clearance_model import ClearanceSpec, error_model, make_spec
-from upu_mb.cli import add_geometry_arg, add_json_arg, add_pose_arg, nonnegative_float, print_json
+from upu_mb.cli import add_geometry_arg, add_json_arg, add_pose_arg, int_at_least, nonnegative_float, print_json
 from upu_mb.errors import InputError
 from upu_mb.geometry import load_geometry
 from upu_mb.model import build_model
@@ -27,14 +27,6 @@ KEYS = ("rx_deg", "ry_deg", "rz_deg", "x_mm", "y_mm", "z_mm")
 SCALE = np.array([180 / math.pi] * 3 + [1e3] * 3)
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return v
 
 
 def _add_clearance_args(p: argparse.ArgumentParser) -> None:
@@ -59,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     add_geometry_arg(p)
     add_pose_arg(p)
     _add_clearance_args(p)
-    p.add_argument("--samples", type=_positive_int, default=100_000, metavar="N", help="Monte Carlo samples")
+    p.add_argument("--samples", type=int_at_least(1), default=100_000, metavar="N", help="Monte Carlo samples")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="Monte Carlo seed")
     p.add_argument("--solver", choices=("closed-form", "cvxpy"), default="closed-form",
                    help="worst case by support functions (default) or cvxpy + Clarabel (same answer)")

@@ -13,6 +13,7 @@ from upu_mb.cli import (
     add_json_arg,
     add_pose_arg,
     finite_float,
+    int_at_least,
     nonnegative_float,
     positive_float,
     print_json,
@@ -37,14 +38,6 @@ def _plane(text: str) -> str | list[float]:
     return vals
 
 
-def _int_at_least_2(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 2:
-        raise argparse.ArgumentTypeError(f"must be >= 2, got {text!r}")
-    return v
 
 
 def _add_path_source(p: argparse.ArgumentParser, required_shape: bool) -> None:
@@ -54,9 +47,9 @@ def _add_path_source(p: argparse.ArgumentParser, required_shape: bool) -> None:
     p.add_argument("--size", type=positive_float, metavar="MM",
                    help="circle/concentric diameter, square/triangle side, rectangle long side [mm]")
     p.add_argument("--plane", type=_plane, default="xy", metavar="xy|xz|yz|NX,NY,NZ", help="plane of the shape")
-    p.add_argument("--samples", type=_int_at_least_2, default=200, help="number of path samples (default 200)")
+    p.add_argument("--samples", type=int_at_least(2), default=200, help="number of path samples (default 200)")
     p.add_argument("--aspect", type=positive_float, default=0.5, help="rectangle short/long ratio (default 0.5)")
-    p.add_argument("--rings", type=_int_at_least_2, default=3, help="number of concentric circles (default 3)")
+    p.add_argument("--rings", type=int_at_least(2), default=3, help="number of concentric circles (default 3)")
     p.add_argument("--csv", metavar="FILE", help="arbitrary path: CSV with columns x_mm,y_mm,z_mm")
 
 
