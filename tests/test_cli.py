@@ -62,5 +62,5 @@ def test_int_at_least() -> None:
     assert int_at_least(2)("7") == 7
     with pytest.raises(argparse.ArgumentTypeError, match="must be >= 2, got '1'"):
         int_at_least(2)("1")
-    with pytest.raises(argparse.ArgumentTypeError, match="not an integer: '2.5'"):
+    with pytest.raises(argparse.ArgumentTypeError, match=r"not an integer: '2\.5'"):
         int_at_least(1)("2.5")
