@@ -115,3 +115,17 @@ def test_bad_runs_and_poses(prototype, rng) -> None:  # type: ignore[no-untyped-
         repeatability(prototype, default_targets(prototype), ZERO, repeats=1)
     with pytest.raises(PoseUnreachable):
         simulate_errors(prototype, [[0.3, 0.0, 0.1]], ZERO, 2, rng)
+
+
+def test_default_tests_fit_other_geometries() -> None:
+    """The §5 test targets and shapes are the prototype's (65 mm above home, ±30 mm, 40 mm) and adapt
+    (lower, smaller) where they would leave another geometry's stroke."""
+    from upu_mb.geometry import load_geometry
+
+    proto = load_geometry("prototype")
+    np.testing.assert_allclose(default_targets(proto)[1] - proto.home_position, [0.03, 0.0, 0.065], atol=1e-15)
+    for name in ("prototype", "tables"):
+        g = load_geometry(name)
+        pts = np.vstack([default_targets(g)] + [p.points for p in default_paths(g, 50).values()])
+        lens = cf.inverse_kinematics(g, pts)
+        assert np.all((lens > g.stroke_min) & (lens < g.stroke_max)), name

@@ -36,6 +36,7 @@ paper's figures is reported beside them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -261,17 +262,47 @@ class TrackingPrediction:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
 
+def _test_height(geom: Geometry) -> float:
+    """Height [m] of the §5 tests above home: 65 mm (the prototype's mid-workspace), at most half the z range."""
+    from upu_mb.workspace_sections import z_range
+
+    lo, hi = z_range(geom).from_home
+    return float(min(0.065, 0.5 * (lo + hi)))
+
+
+def _fit_in_stroke(geom: Geometry, make: Callable[[float], F64], size: float, margin: float = 0.02) -> float:
+    """Largest of ``size``, 0.8·size, 0.8²·size, ... whose points ``make(size)`` keep every leg inside the stroke
+    inset by ``margin`` of its span (so that the default tests fit geometries other than the prototype)."""
+    span = geom.stroke_max - geom.stroke_min
+    for _ in range(40):
+        lens = cf.inverse_kinematics(geom, make(size))
+        if np.all((lens >= geom.stroke_min + margin * span) & (lens <= geom.stroke_max - margin * span)):
+            return size
+        size *= 0.8
+    raise InputError(f"geometry {geom.name!r}: no room for the default tracking tests inside the stroke")
+
+
 def default_targets(geom: Geometry) -> F64:
-    """Repeatability targets: five points 65 mm above home, centre and ±30 mm along X and Y [m]."""
-    c = geom.home_position + np.array([0.0, 0.0, 0.065])
-    d = 0.03
-    return c + np.array([[0, 0, 0], [d, 0, 0], [-d, 0, 0], [0, d, 0], [0, -d, 0]])
+    """Repeatability targets [m]: five points at :func:`_test_height` above home, centre and ±d along X and Y,
+    d = 30 mm for the prototype (shrunk by factors of 0.8 until every leg stays inside the stroke)."""
+    c = geom.home_position + np.array([0.0, 0.0, _test_height(geom)])
+
+    def make(d: float) -> F64:
+        return c + np.array([[0, 0, 0], [d, 0, 0], [-d, 0, 0], [0, d, 0], [0, -d, 0]])
+
+    return make(_fit_in_stroke(geom, make, 0.03))
 
 
 def default_paths(geom: Geometry, samples: int = 200) -> dict[str, Path]:
-    """The §5 test shapes, 40 mm in the XY plane 65 mm above home."""
-    c = geom.home_position + np.array([0.0, 0.0, 0.065])
-    return {s: shape_path(s, c, 0.04, "xy", samples) for s in SHAPES}
+    """The §5 test shapes in the XY plane at :func:`_test_height` above home: 40 mm for the prototype
+    (shrunk by factors of 0.8 until every shape stays inside the stroke)."""
+    c = geom.home_position + np.array([0.0, 0.0, _test_height(geom)])
+
+    def make(size: float) -> F64:
+        return np.vstack([shape_path(s, c, size, "xy", samples).points for s in SHAPES])
+
+    size = _fit_in_stroke(geom, make, 0.04)
+    return {s: shape_path(s, c, size, "xy", samples) for s in SHAPES}
 
 
 def _allowable(fn, limit: float) -> float:  # type: ignore[no-untyped-def]
