@@ -86,9 +86,15 @@ def main() -> None:
     qidx = cm.leg_q_index.ravel()
 
     def ls_sweep(analytic: bool) -> float:
+        """The same sweep with least_squares, warm-started by the same quadratic predictor as upu_mb."""
         q = cm.q_home()
         worst_ls = 0.0
+        history: list[np.ndarray] = []
         for pos in sweep:
+            if len(history) == 3:
+                q[qidx] = 3.0 * history[2] - 3.0 * history[1] + history[0]
+            elif len(history) == 2:
+                q[qidx] = 2.0 * history[1] - history[0]
             q[cm.platform_q_slice] = [*pos, 0.0, 0.0, 0.0, 1.0]
 
             def fun(x: np.ndarray) -> np.ndarray:
@@ -105,6 +111,7 @@ def main() -> None:
             else:  # the default call: 2-point finite-difference Jacobian, trust-region reflective
                 res = least_squares(fun, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15)
             q[qidx] = res.x
+            history = [*history[-2:], res.x.copy()]
             worst_ls = max(worst_ls, float(np.abs(res.fun).max()))
         return worst_ls
 

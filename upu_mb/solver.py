@@ -263,7 +263,8 @@ def solve_pose_sweep(
     tol: float = DEFAULT_TOL,
     max_iter: int = DEFAULT_MAX_ITER,
 ) -> list[JointSolution]:
-    """Solve a sequence of poses, each warm-started from the previous two (linear predictor)."""
+    """Solve a sequence of poses, each warm-started by extrapolating the previous solutions
+    (quadratic predictor from the last three), so a finely sampled sweep needs about one Newton step."""
     if torsion not in ("free", "locked"):
         raise InputError(f"torsion must be 'free' or 'locked', got {torsion!r}")
     pos = np.asarray(positions, dtype=float)
@@ -285,16 +286,19 @@ def solve_pose_sweep(
                                        | (lengths > g.stroke_max + STROKE_TOL), axis=1))[:1]:
             _check_lengths(cm, lengths[n], f"sweep sample {n}")
     out: list[JointSolution] = []
-    q_prev = cm.q_home()
-    q_prev2: F64 | None = None
     legs = cm.leg_q_index
+    history: list[F64] = []  # leg joints of the last three solutions, newest last
+    q0 = cm.q_home()
     for n in range(len(pos)):
-        q0 = q_prev.copy()
-        if q_prev2 is not None:
-            q0[legs] = 2 * q_prev[legs] - q_prev2[legs]
-        sol = _solve_pose_checked(cm, pos[n], rots[n], torsion, q0, tol, max_iter)
+        if len(history) == 3:  # quadratic extrapolation: error O(h³), one Newton step suffices
+            q0[legs] = 3.0 * history[2] - 3.0 * history[1] + history[0]
+        elif len(history) == 2:
+            q0[legs] = 2.0 * history[1] - history[0]
+        elif history:
+            q0[legs] = history[0]
+        sol = _solve_pose_checked(cm, pos[n], rots[n], torsion, q0.copy(), tol, max_iter)
         out.append(sol)
-        q_prev2, q_prev = q_prev, sol.q
+        history = [*history[-2:], sol.joints]
     return out
 
 
