@@ -6,7 +6,6 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.helpers import random_workspace_poses, random_workspace_positions
@@ -20,32 +19,12 @@ from upu_mb.collision import (
     cylinder_endpoints,
     path_distance_bound,
     platform_disc_transform,
-    segment_distance,
 )
 from upu_mb.errors import InputError
 from upu_mb.rotations import rpy_to_matrix
 
 coords = st.floats(-1.0, 1.0)
 vec = st.lists(coords, min_size=3, max_size=3).map(np.array)
-
-
-@given(vec, vec, vec, vec)
-def test_segment_distance_brute_force(p1, q1, p2, q2) -> None:  # type: ignore[no-untyped-def]
-    if np.linalg.norm(q1 - p1) < 1e-3 or np.linalg.norm(q2 - p2) < 1e-3:
-        return
-    t = np.linspace(0, 1, 401)
-    a = p1 + t[:, None] * (q1 - p1)
-    b = p2 + t[:, None] * (q2 - p2)
-    brute = np.min(np.linalg.norm(a[:, None] - b[None], axis=-1))
-    d = float(segment_distance(p1, q1, p2, q2))
-    assert d <= brute + 1e-12
-    step = max(np.linalg.norm(q1 - p1), np.linalg.norm(q2 - p2)) / 400
-    assert d >= brute - step
-
-
-def test_segment_distance_parallel() -> None:
-    d = segment_distance(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.5, 1.0, 0]), np.array([2.0, 1.0, 0]))
-    assert float(d) == pytest.approx(1.0, abs=1e-14)
 
 
 def test_leg_leg_equals_coal_capsules(prototype, rng) -> None:  # type: ignore[no-untyped-def]

@@ -72,25 +72,6 @@ def test_grid_agrees_with_point_test(prototype):
     np.testing.assert_array_equal(grid.mask.ravel(), ws.reachable_mask(prototype, p))
 
 
-def test_segment_distance_against_brute_force(rng):
-    p1, q1, p2, q2 = (rng.normal(size=(60, 3)) for _ in range(4))
-    d = ws.segment_distance(p1, q1, p2, q2)
-    t = np.linspace(0, 1, 201)
-    a = p1[:, None, :] + t[None, :, None] * (q1 - p1)[:, None, :]
-    b = p2[:, None, :] + t[None, :, None] * (q2 - p2)[:, None, :]
-    brute = np.linalg.norm(a[:, :, None, :] - b[:, None, :, :], axis=-1).min(axis=(1, 2))
-    assert np.all(d <= brute + 1e-12)
-    np.testing.assert_allclose(d, brute, atol=2e-2)
-
-
-def test_segment_distance_parallel_and_degenerate():
-    p1 = np.array([[0.0, 0, 0], [0, 0, 0]])
-    q1 = np.array([[1.0, 0, 0], [0, 0, 0]])
-    p2 = np.array([[0.5, 1, 0], [2, 0, 0]])
-    q2 = np.array([[2.0, 1, 0], [3, 0, 0]])
-    np.testing.assert_allclose(ws.segment_distance(p1, q1, p2, q2), [1.0, 2.0], atol=1e-12)
-
-
 def test_constraints_shrink_the_workspace(prototype):
     full = ws.evaluate_grid(prototype, 4e-3).n_inside
     uj = ws.evaluate_grid(prototype, 4e-3, ws.Constraints(u_joint_range=math.radians(20))).n_inside

@@ -43,6 +43,7 @@ from upu_mb import closed_form as cf
 from upu_mb.errors import InputError, ModelMismatch
 from upu_mb.geometry import Geometry
 from upu_mb.model import ClosedLoopModel, build_model
+from upu_mb.segments import segment_distance
 from upu_mb.urdf import generate_urdf
 
 F64 = NDArray[np.float64]
@@ -183,28 +184,6 @@ def body_model(geom: Geometry) -> BodyModel:
 
 
 # --------------------------------------------------------------------------------------- analytic
-def segment_distance(p1: F64, q1: F64, p2: F64, q2: F64) -> F64:
-    """Distance between segments [p1, q1] and [p2, q2], arrays (..., 3) -> (...). Non-degenerate segments.
-
-    Closest points by clamped parameters (Ericson, Real-Time Collision Detection §5.1.9), vectorised.
-    """
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
-    den = a * e - b * b
-    safe = den > 1e-14 * a * e
-    s = np.where(safe, np.clip((b * f - c * e) / np.where(safe, den, 1.0), 0.0, 1.0), 0.0)
-    t = (b * s + f) / e
-    lo, hi = t < 0.0, t > 1.0
-    s = np.where(lo, np.clip(-c / a, 0.0, 1.0), np.where(hi, np.clip((b - c) / a, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
-    diff = (p1 + s[..., None] * d1) - (p2 + t[..., None] * d2)
-    return np.linalg.norm(diff, axis=-1)
-
-
 def _point_segment_2d(pt: F64, a: F64, b: F64) -> F64:
     ab = b - a
     den = np.einsum("...i,...i->...", ab, ab)

@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from upu_mb import closed_form as cf
 from upu_mb.errors import InputError
 from upu_mb.geometry import Geometry
+from upu_mb.segments import segment_distance
 from upu_mb.statements import Statement
 from upu_mb.workspace_sections import Extents, ZRange, extents, section_candidates, z_range
 
@@ -94,32 +95,6 @@ def stroke_mask(geom: Geometry, p: ArrayLike) -> BoolArr:
         l2 = (pos[:, 0] + c[0]) ** 2 + (pos[:, 1] + c[1]) ** 2 + z2
         ok &= (l2 >= lo2) & (l2 <= hi2)
     return ok
-
-
-def segment_distance(p1: F64, q1: F64, p2: F64, q2: F64) -> F64:
-    """Minimum distance between segments ``p1 q1`` and ``p2 q2``; arrays (N, 3) -> (N,) [m].
-
-    Closest points of two segments (Ericson, Real-Time Collision Detection §5.1.9), vectorised,
-    with the degenerate (zero-length, parallel) cases handled by clamping.
-    """
-    d1 = q1 - p1
-    d2 = q2 - p2
-    r = p1 - p2
-    a = np.einsum("ij,ij->i", d1, d1)
-    e = np.einsum("ij,ij->i", d2, d2)
-    f = np.einsum("ij,ij->i", d2, r)
-    c = np.einsum("ij,ij->i", d1, r)
-    b = np.einsum("ij,ij->i", d1, d2)
-    denom = a * e - b * b
-    tiny = 1e-300
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(denom > 1e-14 * a * e, np.clip((b * f - c * e) / np.maximum(denom, tiny), 0.0, 1.0), 0.0)
-        t = (b * s + f) / np.maximum(e, tiny)
-        s = np.where(t < 0.0, np.clip(-c / np.maximum(a, tiny), 0.0, 1.0), s)
-        s = np.where(t > 1.0, np.clip((b - c) / np.maximum(a, tiny), 0.0, 1.0), s)
-        t = np.clip(t, 0.0, 1.0)
-    diff = (p1 + s[:, None] * d1) - (p2 + t[:, None] * d2)
-    return np.sqrt(np.einsum("ij,ij->i", diff, diff))
 
 
 def leg_clearances(geom: Geometry, p: ArrayLike) -> F64:
@@ -494,6 +469,6 @@ def paper_statements(geom: Geometry) -> list[Statement]:
 __all__ = [
     "LEG_PAIRS", "Constraints", "Envelope", "Extents", "Section", "WorkspaceGrid", "ZRange", "binding_constraints",
     "constraints_from_geometry", "envelope_points", "evaluate_grid", "extents", "grid_axes", "leg_clearances",
-    "paper_statements", "reachable_mask", "section", "section_from_home", "segment_distance", "stroke_mask",
+    "paper_statements", "reachable_mask", "section", "section_from_home", "stroke_mask",
     "z_range",
 ]
