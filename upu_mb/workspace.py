@@ -97,6 +97,11 @@ def stroke_mask(geom: Geometry, p: ArrayLike) -> BoolArr:
     return ok
 
 
+def _mm(value_m: float, digits: int) -> str:
+    """``value_m`` [m] in mm with ``digits`` decimals, never "-0.00" for a value that rounds to zero."""
+    return f"{round(value_m * 1e3, digits) + 0.0:.{digits}f}"
+
+
 def leg_clearances(geom: Geometry, p: ArrayLike) -> F64:
     """Surface clearance between leg cylinders, pairs (1,2), (2,3), (3,1), shape (N, 3) [m].
 
@@ -193,7 +198,7 @@ def section(geom: Geometry, z: float, constraints: Constraints | None = None,
         raise InputError(
             f"section height z = {z * 1e3:.3f} mm ({(z - geom.home_height) * 1e3:.3f} mm from home) is outside "
             f"the workspace {zr.z_min * 1e3:.3f}..{zr.z_max * 1e3:.3f} mm "
-            f"({zr.from_home[0] * 1e3:.3f}..{zr.from_home[1] * 1e3:.3f} mm from home)"
+            f"({_mm(zr.from_home[0], 3)}..{_mm(zr.from_home[1], 3)} mm from home)"
         )
     z = min(max(z, zr.z_min), zr.z_max)
     if cons.stroke_only:
@@ -426,15 +431,15 @@ def paper_statements(geom: Geometry) -> list[Statement]:
     """§5 workspace statements of the paper beside ours (stroke-only workspace)."""
     ex = extents(geom)
     zr = ex.z
-    z0, z1 = (v * 1e3 + 0.0 for v in zr.from_home)  # + 0.0: no "-0.00" for a bottom at home
-    z0 = 0.0 if abs(z0) < 5e-3 else z0
+    z0, z1 = (v * 1e3 for v in zr.from_home)
     at_xmax = section(geom, ex.z_at["x_max"])
     cmd = "upu-mb workspace --json"
     h = geom.home_height
     out = [
         Statement(
             "workspace.z_range", "§5", "translation range along Z from home", "0 <= z <= 130 mm",
-            f"{z0:.2f} <= z <= {z1:.2f} mm", "reproduced" if abs(z0) < 0.5 and abs(z1 - 130) < 0.5 else "differs",
+            f"{_mm(zr.from_home[0], 2)} <= z <= {z1:.2f} mm",
+            "reproduced" if abs(z0) < 0.5 and abs(z1 - 130) < 0.5 else "differs",
             f"the top of the stroke workspace is sqrt(l_max² - Δ²) - z_home = {z1:.2f} mm above home "
             f"(all legs at {geom.stroke_max * 1e3:.0f} mm on the Z axis); the paper's 130 mm is {z1 - 130:.2f} mm "
             "lower, i.e. the top is rounded down (the section there is only a few mm wide)", cmd),

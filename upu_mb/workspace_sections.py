@@ -87,10 +87,8 @@ class ZRange:
 
     @property
     def from_home(self) -> tuple[float, float]:
-        """(z_min, z_max) measured from the home height [m]; |value| < 10 nm (the reach the 1 nm stroke
-        tolerance adds, plus bisection residual) reads as 0."""
-        lo, hi = self.z_min - self.home_height, self.z_max - self.home_height
-        return (0.0 if abs(lo) < 1e-8 else lo), (0.0 if abs(hi) < 1e-8 else hi)
+        """(z_min, z_max) measured from the home height [m]."""
+        return self.z_min - self.home_height, self.z_max - self.home_height
 
 
 @functools.lru_cache(maxsize=32)
