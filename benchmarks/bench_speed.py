@@ -58,6 +58,27 @@ def first_call_times() -> None:
             print(f"first call, {label:26s}: pose+translation kernels {k} s, Monte Carlo kernels {m} s")
 
 
+def interleaved(fns: list[Callable[[], object]], repeat: int) -> list[tuple[float, float]]:
+    """(best, median) wall time of each function, the functions called in turn ``repeat`` times (same load)."""
+    ts: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeat):
+        for f, t_list in zip(fns, ts, strict=True):
+            t = time.perf_counter()
+            f()
+            t_list.append(time.perf_counter() - t)
+    return [(min(t_list), float(np.median(t_list))) for t_list in ts]
+
+
+def cpu_per_call(fn: Callable[[], object], repeat: int) -> float:
+    """Best CPU time of this thread over ``repeat`` calls [s] (a serial kernel's cost per core)."""
+    best = math.inf
+    for _ in range(repeat):
+        t = time.thread_time()
+        fn()
+        best = min(best, time.thread_time() - t)
+    return best
+
+
 def bench_kernels(repeat: int, quick: bool) -> None:
     from scipy.spatial.transform import Rotation
 
@@ -74,22 +95,56 @@ def bench_kernels(repeat: int, quick: bool) -> None:
     pose_joint_values(g, p[:4], r[:4], parallel=True)
     translation_batch(g, p[:4], parallel=False)
     translation_batch(g, p[:4], parallel=True)
-    print("\n== all 18 joint values of general 6-DOF poses (M poses/s: best / median) ==")
+    print("\n== all 18 joint values of general 6-DOF poses (M poses/s: best / median; ours and numpy interleaved) ==")
     for n in (1_000, 10_000, n_max):
         pp, rr = p[:n], r[:n]
         out = pose_joint_values(g, pp, rr)
-        b, m = timed(lambda pp=pp, rr=rr, out=out: pose_joint_values(g, pp, rr, out=out), repeat)
         nb = min(n, 100_000)
-        vb, vm = timed(lambda nb=nb: cf.leg_joint_values(g, p[:nb], r[:nb]), repeat)
+        (b, m), (vb, vm) = interleaved([lambda pp=pp, rr=rr, out=out: pose_joint_values(g, pp, rr, out=out),
+                                        lambda nb=nb: cf.leg_joint_values(g, p[:nb], r[:nb])], repeat)
         print(f"N = {n:>9,}: fused kernel {n / b / 1e6:7.2f} / {n / m / 1e6:7.2f}   vectorised numpy "
               f"{nb / vb / 1e6:7.3f} / {nb / vm / 1e6:7.3f}   ratio {(n / b) / (nb / vb):6.1f}x (best)")
-    print("\n== translation kernel (lengths + eq. 7 Jacobian + joints), small N (threads by N) ==")
+    for n in (10_000, n_max):
+        out = pose_joint_values(g, p[:n], r[:n])
+        c = cpu_per_call(lambda n=n, out=out: pose_joint_values(g, p[:n], r[:n], out=out, parallel=False), repeat)
+        print(f"N = {n:>9,}, one thread: {c / n * 1e9:6.1f} ns CPU per pose ({n / c / 1e6:5.2f} M poses/s per core)")
+    print("\n== translation kernel (lengths + eq. 7 Jacobian + joints), small N (threads by N; interleaved) ==")
     for n in (1_000, 10_000):
-        b, m = timed(lambda n=n: translation_batch(g, p[:n]), repeat)
-        vb, vm = timed(lambda n=n: (cf.inverse_kinematics(g, p[:n]), cf.jacobian(g, p[:n]),
-                                    cf.leg_joint_values(g, p[:n])), repeat)
+        (b, m), (vb, vm) = interleaved([lambda n=n: translation_batch(g, p[:n]),
+                                        lambda n=n: (cf.inverse_kinematics(g, p[:n]), cf.jacobian(g, p[:n]),
+                                                     cf.leg_joint_values(g, p[:n]))], repeat)
         print(f"N = {n:>9,}: fused kernel {n / b / 1e6:7.2f} / {n / m / 1e6:7.2f} M/s   vectorised numpy "
               f"{n / vb / 1e6:7.3f} / {n / vm / 1e6:7.3f}   ratio {vb / b:6.1f}x")
+    c = cpu_per_call(lambda: translation_batch(g, p[:10_000], parallel=False), repeat)
+    print(f"N =    10,000, one thread: {c / 1e4 * 1e9:6.1f} ns CPU per position")
+
+
+def vector_code() -> None:
+    """What the compiler made of the kernels' inner loops: SIMD width and opaque libm calls.
+
+    Compiles uncached copies of the two per-block kernels (numba does not disassemble cached code).
+    """
+    import re
+
+    import numba
+
+    from upu_mb.kinematics import batch, jit
+
+    print(f"\n== vector code (numba CPU features {'with -prefer-256-bit' if jit.CPU_FEATURES else 'default'}) ==")
+    for f in (batch._pose_range, batch._translation_range):
+        copy = numba.njit(fastmath=False, error_model="numpy", nogil=True)(f.py_func)
+        t = time.perf_counter()
+        if f is batch._pose_range:
+            copy(0, 1, np.zeros((1, 3)), np.eye(3)[None], np.ones((3, 3)), np.zeros((3, 3)),
+                 np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1, np.empty((1, 3)), np.empty((1, 3, 6)))
+        else:
+            copy(0, 1, np.zeros((1, 3)), np.ones((3, 3)), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1,
+                 np.empty((1, 3)), np.empty((1, 3, 3)), np.empty((1, 3, 6)))
+        dt = time.perf_counter() - t
+        asm = next(iter(copy.inspect_asm().values()))
+        count = {k: len(re.findall(k, asm)) for k in ("zmm", "ymm", "vdivpd", "vsqrtpd", "vdivsd")}
+        libm = len(re.findall(r"call [^\n]*@\"?(atan2|asin)\"?\(", next(iter(copy.inspect_llvm().values()))))
+        print(f"{f.__name__:20s}: {count}  libm atan2/asin calls {libm}   (compiled in {dt:.1f} s)")
 
 
 def numpy_mc(a: np.ndarray, spec, n: int, rng: np.random.Generator, block: int = 250_000) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -199,10 +254,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="smaller N (a smoke run)")
-    ap.add_argument("--only", choices=["first", "kernels", "mc", "solve"], help="run one part")
+    ap.add_argument("--only", choices=["first", "kernels", "asm", "mc", "solve"], help="run one part")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.2f} at start")
     parts = {"first": first_call_times, "kernels": lambda: bench_kernels(args.repeat, args.quick),
+             "asm": vector_code,
              "mc": lambda: bench_monte_carlo(args.repeat, args.quick), "solve": lambda: bench_single_solve(args.repeat)}
     for name, fn in parts.items():
         if args.only in (None, name):

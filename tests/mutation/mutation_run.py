@@ -45,6 +45,8 @@ S = "upu_mb/properties/stiffness.py"
 CF = "upu_mb/kinematics/closed_form.py"
 SG = "upu_mb/properties/singularity.py"
 WS = "upu_mb/properties/workspace.py"
+BA = "upu_mb/kinematics/batch.py"
+TBA = ("tests/kinematics/test_batch.py",)
 TB = ("tests/clearance/test_bounds.py",)
 TCL = ("tests/clearance/test_bounds.py", "tests/clearance/test_model.py", "tests/clearance/test_design.py")
 TS = ("tests/properties/test_stiffness.py",)
@@ -107,12 +109,16 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("within_stroke_tolerance_inward", CF, "return (ln >= geom.stroke_min - STROKE_TOL)",
            "return (ln >= geom.stroke_min + STROKE_TOL)",
            ("tests/properties/test_workspace.py", "tests/kinematics/test_closed_form.py")),
+    # ---- compiled batch kernels: the polynomial atan2 and the fused 6-DOF algebra
+    Mutant("atan2_octant_swap_sign", BA, "        k = 2.0 - k", "        k = 2.0 + k", TBA),
+    Mutant("atan2_pi4_low_part_dropped", BA, "_PIO4_LO = 3.061616997868383e-17", "_PIO4_LO = 0.0", TBA),
+    Mutant("pose_kernel_cross_product_sign", BA, "e1x = e2y * uz - e2z * uy", "e1x = e2y * uz + e2z * uy", TBA),
 )
 
 
 def _copy_tree(dst: Path, root: Path = ROOT) -> None:
     ign = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", ".pytest_cache")
-    for d in ("upu_mb", "tests", "urdf"):
+    for d in ("upu_mb", "tests", "urdf", "tools"):
         if (root / d).exists():
             shutil.copytree(root / d, dst / d, ignore=ign)
     shutil.copy2(root / "pyproject.toml", dst / "pyproject.toml")
