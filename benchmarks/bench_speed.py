@@ -135,11 +135,11 @@ def vector_code() -> None:
         copy = numba.njit(fastmath=False, error_model="numpy", nogil=True)(f.py_func)
         t = time.perf_counter()
         if f is batch._pose_range:
-            copy(0, 1, np.zeros((1, 3)), np.eye(3)[None], np.ones((3, 3)), np.zeros((3, 3)),
-                 np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1, np.empty((1, 3)), np.empty((1, 3, 6)))
+            copy(0, 1, np.zeros(3), np.eye(3).ravel(), np.ones((3, 3)), np.zeros((3, 3)),
+                 np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1, np.empty(3), np.empty(18))
         else:
-            copy(0, 1, np.zeros((1, 3)), np.ones((3, 3)), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1,
-                 np.empty((1, 3)), np.empty((1, 3, 3)), np.empty((1, 3, 6)))
+            copy(0, 1, np.zeros(3), np.ones((3, 3)), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3), 0.1,
+                 np.empty(3), np.empty(9), np.empty(18))
         dt = time.perf_counter() - t
         asm = next(iter(copy.inspect_asm().values()))
         count = {k: len(re.findall(k, asm)) for k in ("zmm", "ymm", "vdivpd", "vsqrtpd", "vdivsd")}

@@ -44,7 +44,7 @@ F64 = NDArray[np.float64]
 
 #: below this many poses the single-threaded kernels run (a parallel launch costs more than it saves)
 PARALLEL_MIN = 32_768
-#: poses per structure-of-arrays block (scratch rows of 12 inputs + 7 outputs stay in L1: 19 KiB)
+#: poses per structure-of-arrays block (scratch rows: 12 inputs + 18 outputs x 8 B x BLOCK = 30 KiB, in L1)
 BLOCK = 128
 #: blocks per parallel work item
 _CHUNK_BLOCKS = 16
@@ -87,7 +87,7 @@ def atan2(y: float, x: float) -> float:  # pragma: no cover - compiled
     ``|u| <= tan(π/8)`` by ``u = mn/mx`` or ``u = (mn - mx)/(mn + mx)`` (``+ π/4``); ``atan(u) = u +
     u s P(s)`` with the fitted :data:`ATAN_COEFFS`; then ``k π/4 ± atan(u)`` (k = 0..4) and the sign
     of ``y``. Error budget: ≤ 1.5 rounding of ``u`` (≤ 7e-17 after the reduction, ``|u| < 0.42``), the
-    polynomial (≤ 6.6e-18 relative) and its evaluation (≤ 3e-17), the final sum (½ ulp of the
+    polynomial (≤ 6.6e-18 relative) and its evaluation (Estrin, ≤ 3e-17), the final sum (½ ulp of the
     result, ≤ 2.2e-16 on [2, π]): ≤ 3.3e-16 absolute; tested against extended-precision ``atan2l``
     and libm on 2·10⁶ points of all quadrants and the edge cases.
     """
@@ -102,17 +102,13 @@ def atan2(y: float, x: float) -> float:  # pragma: no cover - compiled
     den = den if den > 0.0 else 1.0  # x = y = 0: u = 0
     u = num / den
     s = u * u
-    p = _C10
-    p = p * s + _C9
-    p = p * s + _C8
-    p = p * s + _C7
-    p = p * s + _C6
-    p = p * s + _C5
-    p = p * s + _C4
-    p = p * s + _C3
-    p = p * s + _C2
-    p = p * s + _C1
-    p = p * s + _C0
+    # P(s) by Estrin's scheme: dependency depth 4 multiply-adds instead of Horner's 10 (the kernels are
+    # latency-bound per vector); same rounding-error order (each term is below 0.06 u)
+    s2 = s * s
+    s4 = s2 * s2
+    s8 = s4 * s4
+    p = (((_C0 + _C1 * s) + (_C2 + _C3 * s) * s2) + ((_C4 + _C5 * s) + (_C6 + _C7 * s) * s2) * s4) \
+        + ((_C8 + _C9 * s) + _C10 * s2) * s8
     k = 1.0 if big else 0.0
     sg = 1.0
     if swap:  # atan(|y|/|x|) = π/2 - atan(|x|/|y|)
@@ -156,16 +152,21 @@ class TranslationBatch:
 @numba.njit(fastmath=False, error_model="numpy", cache=True, nogil=True)
 def _translation_range(start: int, stop: int, p: F64, c: F64, r01: F64, th2h: F64, l0: float,
                        lengths: F64, jac: F64, joints: F64) -> int:  # pragma: no cover - compiled
-    """Positions ``start:stop`` in SoA blocks; returns the number of zero-length or non-finite legs."""
+    """Positions ``start:stop`` in SoA blocks; returns the number of zero-length or non-finite legs.
+
+    Arrays are the flat (row-major) views of the (N, 3) positions, (N, 3) lengths, (N, 3, 3) Jacobian
+    and (N, 3, 6) joints: constant strides let LLVM vectorise the gather and scatter loops too.
+    """
     inb = np.empty(3 * BLOCK)
-    outb = np.empty(6 * BLOCK)
+    outb = np.empty(18 * BLOCK)  # per leg k: rows 6k + (length, ux, uy, uz, θ1, θ2 + θ2_home)
     bad = 0
     for i0 in range(start, stop, BLOCK):
         m = min(BLOCK, stop - i0)
         for j in range(m):
-            inb[j] = p[i0 + j, 0]
-            inb[BLOCK + j] = p[i0 + j, 1]
-            inb[2 * BLOCK + j] = p[i0 + j, 2]
+            i = i0 + j
+            inb[j] = p[3 * i]
+            inb[BLOCK + j] = p[3 * i + 1]
+            inb[2 * BLOCK + j] = p[3 * i + 2]
         for k in range(3):
             cx = c[k, 0]
             cy = c[k, 1]
@@ -178,6 +179,7 @@ def _translation_range(start: int, stop: int, p: F64, c: F64, r01: F64, th2h: F6
             f20 = r01[k, 2, 0]
             f21 = r01[k, 2, 1]
             f22 = r01[k, 2, 2]
+            o = 6 * k * BLOCK
             for j in range(m):  # branch-free: vectorised over the poses of the block
                 lx = inb[j] + cx
                 ly = inb[BLOCK + j] + cy
@@ -190,37 +192,38 @@ def _translation_range(start: int, stop: int, p: F64, c: F64, r01: F64, th2h: F6
                 u0 = f00 * ux + f10 * uy + f20 * uz
                 u1 = f01 * ux + f11 * uy + f21 * uz
                 u2 = f02 * ux + f12 * uy + f22 * uz
-                outb[j] = length
-                outb[BLOCK + j] = ux
-                outb[2 * BLOCK + j] = uy
-                outb[3 * BLOCK + j] = uz
-                outb[4 * BLOCK + j] = atan2(-u2, u0)
-                outb[5 * BLOCK + j] = asin(min(1.0, max(-1.0, u1)))
+                outb[o + j] = length
+                outb[o + BLOCK + j] = ux
+                outb[o + 2 * BLOCK + j] = uy
+                outb[o + 3 * BLOCK + j] = uz
+                outb[o + 4 * BLOCK + j] = atan2(-u2, u0)
+                outb[o + 5 * BLOCK + j] = asin(min(1.0, max(-1.0, u1)))
+        for k in range(3):  # scatter to the flat (N, 3), (N, 3, 3) and (N, 3, 6) arrays
+            o = 6 * k * BLOCK
             t2h = th2h[k]
             for j in range(m):
                 i = i0 + j
-                length = outb[j]
-                if not (length > 0.0 and length < math.inf):
-                    bad += 1
-                th1 = outb[4 * BLOCK + j]
-                th2 = outb[5 * BLOCK + j] - t2h
-                lengths[i, k] = length
-                jac[i, k, 0] = outb[BLOCK + j]
-                jac[i, k, 1] = outb[2 * BLOCK + j]
-                jac[i, k, 2] = outb[3 * BLOCK + j]
-                joints[i, k, 0] = th1
-                joints[i, k, 1] = th2
-                joints[i, k, 2] = 0.0
-                joints[i, k, 3] = length - l0
-                joints[i, k, 4] = -th2
-                joints[i, k, 5] = -th1
+                length = outb[o + j]
+                bad += 0 if (length > 0.0) & (length < math.inf) else 1
+                th1 = outb[o + 4 * BLOCK + j]
+                th2 = outb[o + 5 * BLOCK + j] - t2h
+                lengths[3 * i + k] = length
+                jac[9 * i + 3 * k] = outb[o + BLOCK + j]
+                jac[9 * i + 3 * k + 1] = outb[o + 2 * BLOCK + j]
+                jac[9 * i + 3 * k + 2] = outb[o + 3 * BLOCK + j]
+                joints[18 * i + 6 * k] = th1
+                joints[18 * i + 6 * k + 1] = th2
+                joints[18 * i + 6 * k + 2] = 0.0
+                joints[18 * i + 6 * k + 3] = length - l0
+                joints[18 * i + 6 * k + 4] = -th2
+                joints[18 * i + 6 * k + 5] = -th1
     return bad
 
 
 @numba.njit(parallel=True, fastmath=False, error_model="numpy", cache=True, nogil=True)
 def _kernel(p: F64, c: F64, r01: F64, th2h: F64, l0: float,
             lengths: F64, jac: F64, joints: F64) -> int:  # pragma: no cover - compiled
-    n = p.shape[0]
+    n = p.shape[0] // 3
     step = BLOCK * _CHUNK_BLOCKS
     bad = 0
     for ch in numba.prange((n + step - 1) // step):
@@ -231,7 +234,7 @@ def _kernel(p: F64, c: F64, r01: F64, th2h: F64, l0: float,
 @numba.njit(fastmath=False, error_model="numpy", cache=True, nogil=True)
 def _kernel_serial(p: F64, c: F64, r01: F64, th2h: F64, l0: float,
                    lengths: F64, jac: F64, joints: F64) -> int:  # pragma: no cover - compiled
-    return _translation_range(0, p.shape[0], p, c, r01, th2h, l0, lengths, jac, joints)
+    return _translation_range(0, p.shape[0] // 3, p, c, r01, th2h, l0, lengths, jac, joints)
 
 
 @functools.lru_cache(maxsize=32)
@@ -247,6 +250,11 @@ def _pose_constants(geom: Geometry) -> tuple[F64, F64, F64, F64, float]:
     return (np.ascontiguousarray(geom.platform_points), np.ascontiguousarray(geom.base_points),
             np.ascontiguousarray(geom.frame1_rotations), np.ascontiguousarray(geom.theta2_home),
             geom.home_length)
+
+
+def _writable(*arrays: F64) -> bool:
+    """True if every array can be filled in place through its flat view (C-contiguous, writable)."""
+    return all(a.flags.c_contiguous and a.flags.writeable for a in arrays)
 
 
 def _use_parallel(n: int, parallel: bool | None) -> bool:
@@ -289,7 +297,7 @@ def translation_batch(geom: Geometry, positions: ArrayLike, out: TranslationBatc
     """
     p = np.ascontiguousarray(as_positions(positions))
     n = len(p)
-    if out is not None and out.lengths.shape == (n, 3):
+    if out is not None and out.lengths.shape == (n, 3) and _writable(out.lengths, out.jacobian, out.joints):
         lengths, jac, joints = out.lengths, out.jacobian, out.joints
     else:
         lengths = np.empty((n, 3))
@@ -297,7 +305,7 @@ def translation_batch(geom: Geometry, positions: ArrayLike, out: TranslationBatc
         joints = np.empty((n, 3, 6))
     kern = _kernel if _use_parallel(n, parallel) else _kernel_serial
     c, r01, th2h, l0 = _translation_constants(geom)
-    bad = kern(p, c, r01, th2h, l0, lengths, jac, joints)
+    bad = kern(p.reshape(-1), c, r01, th2h, l0, lengths.reshape(-1), jac.reshape(-1), joints.reshape(-1))
     _check_lengths(bad, lengths)
     return TranslationBatch(p, lengths, jac, joints)
 
@@ -307,6 +315,9 @@ def translation_batch(geom: Geometry, positions: ArrayLike, out: TranslationBatc
 def _pose_range(start: int, stop: int, p: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, th2h: F64,
                 l0: float, lengths: F64, joints: F64) -> int:  # pragma: no cover - compiled
     """Poses ``start:stop`` in SoA blocks; returns the number of zero-length or non-finite legs.
+
+    Arrays are the flat (row-major) views of the (N, 3) positions, (N, 3, 3) rotations, (N, 3) lengths
+    and (N, 3, 6) joints.
 
     Per leg the algebra of ``closed_form.leg_joint_values`` (see its docstring), with
     ``u`` the unit leg vector (base frame), ``f = R_0_1`` and ``u_loc = fᵀ u``:
@@ -324,17 +335,24 @@ def _pose_range(start: int, stop: int, p: F64, rot: F64, a_pts: F64, b_pts: F64,
     as the numpy closed form does.
     """
     inb = np.empty(12 * BLOCK)
-    outb = np.empty(7 * BLOCK)
+    outb = np.empty(18 * BLOCK)  # per leg k: rows 6k + (length, θ1, ψ, θ3, θ5 - θ2_home, θ6)
     bad = 0
     for i0 in range(start, stop, BLOCK):
         m = min(BLOCK, stop - i0)
         for j in range(m):  # gather the block: rows px, py, pz, R00, R01, ..., R22
             i = i0 + j
-            inb[j] = p[i, 0]
-            inb[BLOCK + j] = p[i, 1]
-            inb[2 * BLOCK + j] = p[i, 2]
-            for e in range(9):
-                inb[(3 + e) * BLOCK + j] = rot[i, e // 3, e % 3]
+            inb[j] = p[3 * i]
+            inb[BLOCK + j] = p[3 * i + 1]
+            inb[2 * BLOCK + j] = p[3 * i + 2]
+            inb[3 * BLOCK + j] = rot[9 * i]
+            inb[4 * BLOCK + j] = rot[9 * i + 1]
+            inb[5 * BLOCK + j] = rot[9 * i + 2]
+            inb[6 * BLOCK + j] = rot[9 * i + 3]
+            inb[7 * BLOCK + j] = rot[9 * i + 4]
+            inb[8 * BLOCK + j] = rot[9 * i + 5]
+            inb[9 * BLOCK + j] = rot[9 * i + 6]
+            inb[10 * BLOCK + j] = rot[9 * i + 7]
+            inb[11 * BLOCK + j] = rot[9 * i + 8]
         for k in range(3):
             ax = a_pts[k, 0]
             ay = a_pts[k, 1]
@@ -351,6 +369,7 @@ def _pose_range(start: int, stop: int, p: F64, rot: F64, a_pts: F64, b_pts: F64,
             f20 = r01[k, 2, 0]
             f21 = r01[k, 2, 1]
             f22 = r01[k, 2, 2]
+            o = 6 * k * BLOCK
             for j in range(m):  # branch-free: vectorised over the poses of the block
                 r00 = inb[3 * BLOCK + j]
                 r01_ = inb[4 * BLOCK + j]
@@ -396,32 +415,33 @@ def _pose_range(start: int, stop: int, p: F64, rot: F64, a_pts: F64, b_pts: F64,
                 gz = r20 * f01 + r21 * f11 + r22 * f21
                 m11 = e1x * gx + e1y * gy + e1z * gz
                 m21 = e2x * gx + e2y * gy + e2z * gz
-                outb[j] = length
-                outb[BLOCK + j] = th1
-                outb[2 * BLOCK + j] = psi
-                outb[3 * BLOCK + j] = atan2(m21, m11)
-                outb[4 * BLOCK + j] = atan2(-m01, math.sqrt(m00 * m00 + m02 * m02))
-                outb[5 * BLOCK + j] = atan2(m02, m00)
+                outb[o + j] = length
+                outb[o + BLOCK + j] = th1
+                outb[o + 2 * BLOCK + j] = psi
+                outb[o + 3 * BLOCK + j] = atan2(m21, m11)
+                outb[o + 4 * BLOCK + j] = atan2(-m01, math.sqrt(m00 * m00 + m02 * m02))
+                outb[o + 5 * BLOCK + j] = atan2(m02, m00)
+        for k in range(3):  # scatter to the flat (N, 3) and (N, 3, 6) arrays
+            o = 6 * k * BLOCK
             t2h = th2h[k]
-            for j in range(m):  # scatter to (N, 3) and (N, 3, 6)
+            for j in range(m):
                 i = i0 + j
-                length = outb[j]
-                if not (length > 0.0 and length < math.inf):
-                    bad += 1
-                lengths[i, k] = length
-                joints[i, k, 0] = outb[BLOCK + j]
-                joints[i, k, 1] = outb[2 * BLOCK + j] - t2h
-                joints[i, k, 2] = outb[3 * BLOCK + j]
-                joints[i, k, 3] = length - l0
-                joints[i, k, 4] = outb[4 * BLOCK + j] + t2h
-                joints[i, k, 5] = outb[5 * BLOCK + j]
+                length = outb[o + j]
+                bad += 0 if (length > 0.0) & (length < math.inf) else 1
+                lengths[3 * i + k] = length
+                joints[18 * i + 6 * k] = outb[o + BLOCK + j]
+                joints[18 * i + 6 * k + 1] = outb[o + 2 * BLOCK + j] - t2h
+                joints[18 * i + 6 * k + 2] = outb[o + 3 * BLOCK + j]
+                joints[18 * i + 6 * k + 3] = length - l0
+                joints[18 * i + 6 * k + 4] = outb[o + 4 * BLOCK + j] + t2h
+                joints[18 * i + 6 * k + 5] = outb[o + 5 * BLOCK + j]
     return bad
 
 
 @numba.njit(parallel=True, fastmath=False, error_model="numpy", cache=True, nogil=True)
 def _pose_kernel(p: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, th2h: F64, l0: float,
                  lengths: F64, joints: F64) -> int:  # pragma: no cover - compiled
-    n = p.shape[0]
+    n = p.shape[0] // 3
     step = BLOCK * _CHUNK_BLOCKS
     bad = 0
     for ch in numba.prange((n + step - 1) // step):
@@ -433,7 +453,7 @@ def _pose_kernel(p: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, th2h: F64, 
 @numba.njit(fastmath=False, error_model="numpy", cache=True, nogil=True)
 def _pose_kernel_serial(p: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, th2h: F64, l0: float,
                         lengths: F64, joints: F64) -> int:  # pragma: no cover - compiled
-    return _pose_range(0, p.shape[0], p, rot, a_pts, b_pts, r01, th2h, l0, lengths, joints)
+    return _pose_range(0, p.shape[0] // 3, p, rot, a_pts, b_pts, r01, th2h, l0, lengths, joints)
 
 
 @dataclass(frozen=True)
@@ -492,14 +512,14 @@ def pose_joint_values(geom: Geometry, positions: ArrayLike, rotations: ArrayLike
         else:
             rot = np.empty((n, 3, 3))
             rot[:] = r
-    if out is not None and out.lengths.shape == (n, 3):
+    if out is not None and out.lengths.shape == (n, 3) and _writable(out.lengths, out.joints):
         lengths, joints = out.lengths, out.joints
     else:
         lengths = np.empty((n, 3))
         joints = np.empty((n, 3, 6))
     kern = _pose_kernel if _use_parallel(n, parallel) else _pose_kernel_serial
     a_pts, b_pts, r01, th2h, l0 = _pose_constants(geom)
-    bad = kern(p, rot, a_pts, b_pts, r01, th2h, l0, lengths, joints)
+    bad = kern(p.reshape(-1), rot.reshape(-1), a_pts, b_pts, r01, th2h, l0, lengths.reshape(-1), joints.reshape(-1))
     _check_lengths(bad, lengths)
     return PoseBatch(p, rot, lengths, joints)
 
