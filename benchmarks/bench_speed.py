@@ -142,17 +142,19 @@ def bench_monte_carlo(repeat: int, quick: bool) -> None:
 
 
 def bench_single_solve(repeat: int) -> None:
-    from scipy.optimize import least_squares
+    """One pose, warm start 1 mm away. Baselines get the very same residual and analytic Jacobian functions
+    (our preallocated workspace: one kinematics pass each) and the loosest tolerances that still reach a
+    residual <= 1e-12 on every pose (printed): least_squares lm xtol=ftol=gtol=1e-8, root hybr tol=1e-10."""
+    from scipy.optimize import least_squares, root
 
     from upu_mb.geometry import load_geometry
+    from upu_mb.kinematics import closed_form as cf
     from upu_mb.kinematics.model import build_model
-    from upu_mb.kinematics.solver import closed_form_start, solve_pose
+    from upu_mb.kinematics.solver import _newton, _workspace, closed_form_start, solve_pose
 
     g = load_geometry("prototype")
     cm = build_model(g)
     rng = np.random.default_rng(3)
-    from upu_mb.kinematics import closed_form as cf
-
     k = 200
     pos = g.home_position + rng.uniform([-0.03, -0.03, 0.01], [0.03, 0.03, 0.07], (20 * k, 3))
     dirs = rng.normal(size=(20 * k, 3))
@@ -161,37 +163,62 @@ def bench_single_solve(repeat: int) -> None:
               & np.all(cf.within_stroke(g, cf.inverse_kinematics(g, pos + 1e-3 * dirs)), axis=1))
     pos, dirs = pos[inside][:k], dirs[inside][:k]
     starts = [closed_form_start(cm, pos[i] + 1e-3 * dirs[i]) for i in range(k)]  # 1 mm away
+    for i in range(k):  # the platform at the requested pose (what solve_pose does first)
+        starts[i][cm.platform_q_slice] = [*pos[i], 0.0, 0.0, 0.0, 1.0]
     qidx = cm.leg_q_index.ravel()
     vidx = cm.leg_v_index_flat
+    ws = _workspace(cm, vidx)
     print(f"\n== one-pose closed-loop solve, warm start 1 mm away ({k} poses; us/solve: best / median) ==")
 
     def ours() -> None:
         for i in range(k):
             solve_pose(cm, pos[i], q0=starts[i])
 
-    def scipy_lm() -> None:
+    def core() -> None:
         for i in range(k):
-            q = starts[i].copy()
-            q[cm.platform_q_slice] = [*pos[i], 0.0, 0.0, 0.0, 1.0]
+            _newton(cm, starts[i].copy(), vidx, 1e-12, 30, "")
 
-            def fun(x: np.ndarray, q: np.ndarray = q) -> np.ndarray:
-                q[qidx] = x
-                return cm.closure_residual(q)
+    worst = {"lm": 0.0, "hybr": 0.0}
 
-            def jac(x: np.ndarray, q: np.ndarray = q) -> np.ndarray:
-                q[qidx] = x
-                return cm.closure_jacobian(q)[:, vidx]
+    def scipy_run(method: str) -> Callable[[], None]:
+        def run() -> None:
+            for i in range(k):
+                q = starts[i].copy()
 
-            least_squares(fun, q[qidx].copy(), jac=jac, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+                def fun(x: np.ndarray, q: np.ndarray = q) -> np.ndarray:
+                    q[qidx] = x
+                    ws.residual(q, jacobian=False)
+                    return ws.r.copy()
+
+                def jac(x: np.ndarray, q: np.ndarray = q) -> np.ndarray:
+                    q[qidx] = x
+                    ws.residual(q, jacobian=True)
+                    return ws.jacobian().copy()
+
+                if method == "lm":
+                    x = least_squares(fun, q[qidx].copy(), jac=jac, method="lm", xtol=1e-8, ftol=1e-8,
+                                      gtol=1e-8).x
+                else:
+                    x = root(fun, q[qidx].copy(), jac=jac, method="hybr", tol=1e-10).x
+                worst[method] = max(worst[method], float(np.abs(fun(x)).max()))
+        return run
 
     b, m = timed(ours, repeat)
-    sb, sm = timed(scipy_lm, repeat)
-    iters = np.mean([solve_pose(cm, pos[i], q0=starts[i]).iterations for i in range(k)])
+    cb, cmed = timed(core, repeat)
+    lb, lm = timed(scipy_run("lm"), repeat)
+    hb, hm = timed(scipy_run("hybr"), repeat)
+    sols = [solve_pose(cm, pos[i], q0=starts[i]) for i in range(k)]
+    iters = np.mean([s.iterations for s in sols])
+    res = max(s.residual for s in sols)
     exact_b, exact_m = timed(lambda: [solve_pose(cm, pos[i]) for i in range(k)], repeat)
-    print(f"upu_mb solve_pose (Newton, {iters:.2f} iterations): {b / k * 1e6:7.1f} / {m / k * 1e6:7.1f}")
-    print(f"scipy least_squares lm, same analytic Jacobian: {sb / k * 1e6:7.1f} / {sm / k * 1e6:7.1f}   "
-          f"ratio {sb / b:5.1f}x (best)")
-    print(f"solve_pose from the exact closed form (default q0, 0 iterations): {exact_b / k * 1e6:7.1f} / "
+    print(f"upu_mb solve_pose (public: checks + Newton, {iters:.2f} steps, max residual {res:.1e}): "
+          f"{b / k * 1e6:7.1f} / {m / k * 1e6:7.1f}")
+    print(f"  of which the Newton loop alone (_newton):              {cb / k * 1e6:7.1f} / {cmed / k * 1e6:7.1f}")
+    print(f"scipy least_squares lm, same residual + Jacobian (max residual {worst['lm']:.1e}): "
+          f"{lb / k * 1e6:7.1f} / {lm / k * 1e6:7.1f}   ratio {lb / b:5.1f}x (best)")
+    print(f"scipy root hybr, same residual + Jacobian (max residual {worst['hybr']:.1e}):       "
+          f"{hb / k * 1e6:7.1f} / {hm / k * 1e6:7.1f}   ratio {hb / b:5.1f}x (best)")
+    print(f"solve_pose from the exact closed form (default q0, 0 steps): {exact_b / k * 1e6:7.1f} / "
           f"{exact_m / k * 1e6:7.1f}")
 
 

@@ -144,3 +144,23 @@ def test_angles_within_two_turns_are_exact() -> None:
     check_angles_deg([MAX_ANGLE_DEG, -MAX_ANGLE_DEG, 0.0])
     # within ±720° the rotation keeps full precision: R(720°) = I to round-off
     np.testing.assert_allclose(rot_z(np.radians(MAX_ANGLE_DEG)), np.eye(3), atol=1e-14)
+
+
+@given(seed=st.integers(0, 2**31 - 1), noise=st.sampled_from([0.0, 1e-12, 1e-6, 0.3, 3.0]))
+def test_scalar_orthonormality_is_the_matrix_formula(seed: int, noise: float) -> None:
+    """max |RᵀR - I| and det R of the one-pose scalar path equal numpy's matrix products."""
+    from upu_mb.rotations import _orthonormality
+
+    rng = np.random.default_rng(seed)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    m = q + noise * rng.normal(size=(3, 3))
+    err, det = _orthonormality(m.tolist())
+    if np.abs(m).max() > 2.0:
+        assert err == np.inf and np.isnan(det)
+        return
+    ref = np.abs(m.T @ m - np.eye(3)).max()
+    assert err == pytest.approx(ref, rel=1e-12, abs=1e-15)
+    if ref <= 1.0:
+        assert det == pytest.approx(np.linalg.det(m), rel=1e-12, abs=1e-15)
+    else:
+        assert np.isnan(det)

@@ -99,13 +99,15 @@ def validate_position(position: ArrayLike, above_base: bool = True) -> NDArray[n
         p = np.array(position, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"position must be 3 finite numbers [m], got {position!r}") from None
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    # scalar checks on the three values (a single pose: numpy reductions would cost more than the checks)
+    xyz = p.tolist() if p.shape == (3,) else None
+    if xyz is None or not all(math.isfinite(c) for c in xyz):
         raise InputError(f"position must be 3 finite numbers [m], got {np.asarray(position).tolist()!r}")
-    if np.abs(p).max() > MAX_COORD_M:
-        raise InputError(f"position coordinates must be within ±{MAX_COORD_M:g} m, got {p.tolist()!r}")
-    if above_base and not p[2] > 0.0:
+    if max(abs(c) for c in xyz) > MAX_COORD_M:
+        raise InputError(f"position coordinates must be within ±{MAX_COORD_M:g} m, got {xyz!r}")
+    if above_base and not xyz[2] > 0.0:
         raise InputError(f"platform must be above the base plane (z > 0; z = 0 is a translational singularity, "
-                         f"z < 0 the mirrored assembly), got z = {p[2] * 1e3:.6g} mm")
+                         f"z < 0 the mirrored assembly), got z = {xyz[2] * 1e3:.6g} mm")
     return p
 
 
@@ -144,15 +146,32 @@ def validate_rotation(rotation: ArrayLike | None, tol: float = ORTHONORMAL_TOL) 
         r = np.array(rotation, dtype=float)
     except (TypeError, ValueError):
         raise InputError("rotation must be a finite (3, 3) matrix") from None
-    if r.shape != (3, 3) or not np.all(np.isfinite(r)):
+    rows = r.tolist() if r.shape == (3, 3) else None
+    if rows is None or not all(math.isfinite(v) for row in rows for v in row):
         raise InputError(f"rotation must be a finite (3, 3) matrix, got shape {r.shape}")
     # every entry of a rotation is within [-1, 1]: larger ones are refused before any product (no overflow)
-    err = float(np.abs(r.T @ r - np.eye(3)).max()) if np.abs(r).max() <= 2.0 else math.inf
-    det = float(np.linalg.det(r)) if err <= 1.0 else math.nan
+    err, det = _orthonormality(rows)
     if not (err <= tol and abs(det - 1.0) <= tol):
         raise InputError(f"rotation is not a proper rotation matrix (max |RᵀR - I| = {err:.3g}, det R = "
                          f"{det:.6g}; need both within {tol:g} of I and +1)")
     return r
+
+
+def _orthonormality(rows: list[list[float]]) -> tuple[float, float]:
+    """``(max |RᵀR - I|, det R)`` of one 3 × 3 matrix given as rows (scalar arithmetic).
+
+    Entries beyond 2 in magnitude give ``(inf, nan)`` (no product is formed: no overflow); ``det`` is nan
+    when the orthonormality error exceeds 1 (it would be meaningless).
+    """
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    if max(abs(a), abs(b), abs(c), abs(d), abs(e), abs(f), abs(g), abs(h), abs(i)) > 2.0:
+        return math.inf, math.nan
+    # RᵀR: dot products of the columns (a, d, g), (b, e, h), (c, f, i)
+    err = max(abs(a * a + d * d + g * g - 1.0), abs(b * b + e * e + h * h - 1.0), abs(c * c + f * f + i * i - 1.0),
+              abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+    if err > 1.0:
+        return err, math.nan
+    return err, a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
 
 
 def validate_rotations(rotations: ArrayLike, n: int, tol: float = ORTHONORMAL_TOL) -> NDArray[np.float64]:

@@ -144,3 +144,24 @@ def test_property_fk_then_ik_is_identity(prototype: Geometry, l1: float, l2: flo
     assert ok[0]  # every stroke combination of the prototype assembles
     np.testing.assert_allclose(cf.inverse_kinematics(prototype, pos)[0], lens, rtol=0, atol=1e-12)
     assert pos[0, 2] > 0
+
+
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([0.5, 1.0, 1.0 + 1e-10, 2.0]))
+def test_joints_within_limits_is_check_joint_limits(prototype: Geometry, seed: int, scale: float) -> None:
+    """The scalar one-pose test says yes exactly when the raising vectorised check passes."""
+    from upu_mb.errors import JointLimitExceeded
+
+    rng = np.random.default_rng(seed)
+    lim = np.array([prototype.u_joint_range, prototype.u_joint_range, prototype.torsion_range, 1.0,
+                    prototype.u_joint_range, prototype.u_joint_range])
+    j = rng.uniform(-1.0, 1.0, (3, 6)) * lim * scale
+    if seed % 7 == 0:
+        j[seed % 3, seed % 6] = np.nan
+    if seed % 5 == 0:  # exactly on a limit, and one tolerance beyond it
+        j[1, 2] = prototype.torsion_range + (2e-9 if seed % 2 else 0.0)
+    try:
+        cf.check_joint_limits(prototype, j)
+        ok = True
+    except JointLimitExceeded:
+        ok = False
+    assert cf.joints_within_limits(prototype, j) == ok

@@ -224,3 +224,101 @@ def test_evaluated_state_and_cached_model(prototype: Geometry) -> None:
     np.testing.assert_allclose(t1, prototype.home_position + np.array([0.01, 0.0, 0.02]), atol=1e-15)
     assert s1.residual_norm < 1e-12
     np.testing.assert_allclose(s1.closure_jacobian, cm1.closure_jacobian(q1), atol=0)
+
+
+# ---------------------------------------------------------------- fast single-pose path (issue 11 item 5)
+def _flip(joints: np.ndarray, th2h: np.ndarray, leg: int, base: bool, platform: bool) -> np.ndarray:
+    """Another exact joint solution of one leg: the base U-joint's and/or the platform side's mirror branch.
+
+    Base: Ry(θ1 + π) Rz(π - ψ) x̂ = Ry(θ1) Rz(ψ) x̂ (same leg direction), ψ = θ2 + θ2_home. Platform:
+    Rx(θ3 + π) Rz(π - β) Ry(θ6 + π) = Rx(θ3) Rz(β) Ry(θ6), β = θ5 - θ2_home (both by hand, Ry(π)/Rx(π)
+    conjugation); the base flip also turns the leg frame by Ry(π) about its axis's normal, which the
+    platform side then absorbs, so Newton is started from the flipped values and left to close the loop.
+    """
+    j = joints.copy()
+    if base:
+        psi = j[leg, 1] + th2h[leg]
+        j[leg, 0] += np.pi
+        j[leg, 1] = np.pi - psi - th2h[leg]
+    if platform:
+        beta = j[leg, 4] - th2h[leg]
+        j[leg, 2] += np.pi
+        j[leg, 4] = np.pi - beta + th2h[leg]
+        j[leg, 5] += np.pi
+    return j
+
+
+@given(seed=st.integers(0, 2**31 - 1), leg=st.integers(0, 2), base=st.booleans(), platform=st.booleans(),
+       turns=st.integers(-1, 1))
+def test_principal_test_agrees_with_the_closed_form(cm: ClosedLoopModel, prototype: Geometry, seed: int, leg: int,
+                                                    base: bool, platform: bool, turns: int) -> None:
+    """The scalar branch test (|ψ| < 90°, |θ5 - θ2_home| < 90°, length > 0) accepts exactly the closed loops
+    whose joints are the closed form's, modulo 2π (the oracle: comparison with leg_joint_values)."""
+    from upu_mb.kinematics.solver import principal_violation
+
+    rng = np.random.default_rng(seed)
+    p, r = random_workspace_poses(prototype, 1, rng, max_deg=5.0)
+    ref = cf.leg_joint_values(prototype, p[0], r[0])[0]
+    start = _flip(ref, prototype.theta2_home, leg, base, platform)
+    start[:, [0, 2, 5]] += 2 * np.pi * turns  # also a whole turn away: the same configuration
+    sol = solve_pose(cm, p[0], r[0], q0=cm.q_from(p[0], r[0], start), branch="any", check_limits=False)
+    assert sol.residual < 1e-12
+    d = sol.joints - ref
+    d[:, [0, 1, 2, 4, 5]] = (d[:, [0, 1, 2, 4, 5]] + np.pi) % (2 * np.pi) - np.pi
+    same = bool(np.abs(d).max() < 1e-8)
+    viol = principal_violation(prototype.theta2_home, sol.joints, sol.lengths)
+    assert same == (viol < 0.0), (base, platform, viol, np.abs(d).max())
+    if base or platform:
+        assert not same  # a flipped start closes on the flipped branch (Newton from an exact solution)
+        with pytest.raises(WrongBranch, match="principal"):
+            solve_pose(cm, p[0], r[0], q0=cm.q_from(p[0], r[0], start), check_limits=False)
+    else:  # principal, a whole turn away: returned wrapped into (-180°, 180°], equal to the closed form
+        np.testing.assert_allclose(solve_pose(cm, p[0], r[0], q0=cm.q_from(p[0], r[0], start),
+                                              check_limits=False).joints, ref, rtol=0, atol=1e-10)
+
+
+def test_principal_violation_edges(prototype: Geometry) -> None:
+    from upu_mb.kinematics.solver import principal_violation
+
+    h = prototype.theta2_home
+    j = np.zeros((3, 6))
+    ln = np.full(3, 5.0)  # long legs: the angle terms are the largest
+    assert principal_violation(h, j, ln) == pytest.approx(-np.pi / 2 + np.abs(h).max(), abs=1e-15)
+    j[1, 1] = np.pi / 2 - h[1]  # ψ = 90° exactly: the boundary is outside (singular)
+    assert principal_violation(h, j, ln) == pytest.approx(0.0, abs=1e-15)
+    j[1, 1] = 0.0
+    assert principal_violation(h, j, np.array([5.0, -0.1, 5.0])) == pytest.approx(0.1, abs=1e-15)
+    j[2, 4] = np.nan
+    assert principal_violation(h, j, ln) == np.inf
+
+
+def test_single_pose_newton_from_1mm(cm: ClosedLoopModel, prototype: Geometry) -> None:
+    """Warm start 1 mm away: quadratic convergence to 1e-12 in at most 3 steps (the factorisation of step 2 is
+    reused for step 3), the closed form's joints to 1e-10; the caller's q0 is not modified."""
+    rng = np.random.default_rng(11)
+    p, r = random_workspace_poses(prototype, 20, rng, max_deg=3.0)
+    for k in range(20):
+        d = rng.normal(size=3)
+        q0 = closed_form_start(cm, p[k] + 1e-3 * d / np.linalg.norm(d))
+        q0_copy = q0.copy()
+        sol = solve_pose(cm, p[k], r[k], q0=q0, check_limits=False)
+        np.testing.assert_array_equal(q0, q0_copy)
+        assert sol.residual < 1e-12 and 2 <= sol.iterations <= 3
+        np.testing.assert_allclose(sol.joints, cf.leg_joint_values(prototype, p[k], r[k])[0], rtol=0, atol=1e-10)
+
+
+def test_limits_checked_on_the_solution_with_a_warm_start(cm: ClosedLoopModel, prototype: Geometry) -> None:
+    """With q0 given the ranges are checked on the converged joints (no closed form up front): same error."""
+    from upu_mb.errors import JointLimitExceeded
+    from upu_mb.rotations import rpy_to_matrix
+
+    pos = np.array([0.0, 0.0, 0.1])
+    rot = rpy_to_matrix(np.radians([0.0, 0.0, 20.0]))  # twist about Z: θ3 beyond the ±10° connector range
+    ref = cf.leg_joint_values(prototype, pos, rot)[0]
+    assert np.abs(ref[:, 2]).max() > prototype.torsion_range
+    q0 = cm.q_from(pos, rot, ref + 1e-3)
+    with pytest.raises(JointLimitExceeded, match="theta3"):
+        solve_pose(cm, pos, rot, q0=q0)
+    with pytest.raises(JointLimitExceeded, match="theta3"):
+        solve_pose(cm, pos, rot)
+    assert solve_pose(cm, pos, rot, q0=q0, check_limits=False).residual < 1e-12

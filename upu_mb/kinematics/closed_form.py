@@ -215,6 +215,21 @@ def joint_limit_margins(geom: Geometry, joints: ArrayLike) -> F64:
     return lim - np.abs(q[..., [j for j, _, _, _ in LIMITED_JOINTS]])
 
 
+def joints_within_limits(geom: Geometry, joints: ArrayLike) -> bool:
+    """True when every limited joint of one pose's (3, 6) joint values is within its range.
+
+    The same test as :func:`check_joint_limits` (``range - |θ| >= -JOINT_LIMIT_TOL``; non-finite values
+    are outside), in scalar arithmetic for a single pose: a fast yes/no before the raising check.
+    """
+    rows = np.asarray(joints, dtype=float).reshape(3, 6).tolist()
+    for j, _, attr, _ in LIMITED_JOINTS:
+        lim = float(getattr(geom, attr)) + JOINT_LIMIT_TOL
+        for row in rows:
+            if not abs(row[j]) <= lim:  # also False for NaN
+                return False
+    return True
+
+
 def check_joint_limits(geom: Geometry, joints: ArrayLike, detail: str = "") -> None:
     """Raise :class:`~upu_mb.errors.JointLimitExceeded` for the first joint beyond the geometry's range.
 

@@ -105,6 +105,8 @@ class ClosedLoopModel:
     platform_joint_id: int
     home_length: float
     closure_frame_ids: list[tuple[int, int]] = field(default_factory=list)
+    #: preallocated solver workspaces keyed by their use (tied to ``data``; not thread-safe, like ``data``)
+    scratch: dict[object, object] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.leg_v_index_flat = self.leg_v_index.ravel().copy()

@@ -26,15 +26,17 @@ iteration count; a singular closure Jacobian raises :class:`~upu_mb.errors.Singu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
+import eigenpy
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from upu_mb.errors import ClosureNotConverged, InputError, PoseUnreachable, SingularPose, WrongBranch
-from upu_mb.geometry import STROKE_TOL
+from upu_mb.geometry import STROKE_TOL, Geometry
 from upu_mb.kinematics import closed_form as cf
 from upu_mb.kinematics.model import ClosedLoopModel
 from upu_mb.rotations import validate_position, validate_rotation
@@ -44,7 +46,6 @@ F64 = NDArray[np.float64]
 Torsion = Literal["free", "locked"]
 Mode = Literal["up", "down"]
 Branch = Literal["principal", "any"]
-BRANCH_TOL = 1e-6  # [rad | m]: a joint farther than this from the closed form's branch is another branch
 
 DEFAULT_TOL = 1e-12  # [m] / [rad], infinity norm of the closure residual
 DEFAULT_MAX_ITER = 30
@@ -110,10 +111,14 @@ def _check_position(position: ArrayLike) -> F64:
 
 
 def _stroke(cm: ClosedLoopModel) -> tuple[float, float]:
-    j = int(cm.leg_joint_ids[0, 3])
-    lo = float(cm.model.lowerPositionLimit[cm.model.idx_qs[j]])
-    hi = float(cm.model.upperPositionLimit[cm.model.idx_qs[j]])
-    return cm.home_length + lo, cm.home_length + hi
+    """The stroke (shortest, longest leg) [m] from the model's prismatic joint limits (cached per model)."""
+    cached = cm.scratch.get("stroke")
+    if cached is None:
+        j = int(cm.leg_joint_ids[0, 3])
+        lo = float(cm.model.lowerPositionLimit[cm.model.idx_qs[j]])
+        hi = float(cm.model.upperPositionLimit[cm.model.idx_qs[j]])
+        cached = cm.scratch["stroke"] = (cm.home_length + lo, cm.home_length + hi)
+    return cached  # type: ignore[return-value]
 
 
 def _check_lengths(cm: ClosedLoopModel, lengths: F64, detail: str = "") -> None:
@@ -128,15 +133,41 @@ def _wrap(a: F64) -> F64:
     return np.asarray((a + np.pi) % (2 * np.pi) - np.pi)
 
 
-def _branch_deviation(cm: ClosedLoopModel, q: F64) -> float:
-    """Largest |joint - closed-form joint| at q's own platform pose (angles wrapped) [rad | m]."""
-    g = cm.geometry
-    assert g is not None
-    m = cm.platform_pose(q)
-    ref = cf.leg_joint_values(g, m.translation, m.rotation)[0]
-    d = q[cm.leg_q_index] - ref
-    d[:, [0, 1, 2, 4, 5]] = _wrap(d[:, [0, 1, 2, 4, 5]])
-    return float(np.abs(d).max())
+def _wrap1(a: float) -> float:
+    """An angle [rad] wrapped into [-π, π)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def principal_violation(theta2_home: ArrayLike, joints: ArrayLike, lengths: ArrayLike) -> float:
+    """Signed distance of closed-loop joint values from the closed form's principal branch [rad | m].
+
+    The branch is the one :func:`upu_mb.kinematics.closed_form.leg_joint_values` defines: per leg
+    ``|θ2 + θ2_home| < 90°`` (the leg elevation ψ = θ2 + θ2_home, from asin), ``|θ5 - θ2_home| < 90°``
+    (from asin) and a positive leg length. For a configuration whose loops are closed these conditions
+    make θ1, θ3 and θ6 unique modulo 2π (cos ψ > 0 and cos(θ5 - θ2_home) > 0 fix the atan2 quadrants),
+    so a closed configuration meeting them has exactly the closed form's joints, up to 2π on the angles.
+
+    Args:
+        theta2_home: (3,) the geometry's θ2_home [rad].
+        joints: (3, 6) joint values (θ1, θ2, θ3, d, θ5, θ6) [rad; d in m].
+        lengths: (3,) leg lengths [m] (home length + d).
+
+    Returns:
+        the largest of ``|ψ| - 90°``, ``|θ5 - θ2_home| - 90°`` [rad] and ``-length`` [m] over the legs:
+        negative on the principal branch, >= 0 off it (inf for non-finite values).
+    """
+    j = joints if isinstance(joints, list) else np.asarray(joints, dtype=float).tolist()
+    h = np.asarray(theta2_home, dtype=float).tolist()
+    ls = lengths if isinstance(lengths, list) else np.asarray(lengths, dtype=float).tolist()
+    worst = -math.inf
+    for k in range(3):
+        a = abs(_wrap1(j[k][1] + h[k])) - 0.5 * math.pi
+        b = abs(_wrap1(j[k][4] - h[k])) - 0.5 * math.pi
+        c = -ls[k]
+        if not math.isfinite(a + b + c):  # (max() would silently skip a NaN)
+            return math.inf
+        worst = max(worst, a, b, c)
+    return worst
 
 
 def _check_branch(cm: ClosedLoopModel, q: F64, branch: str, what: str) -> None:
@@ -144,10 +175,25 @@ def _check_branch(cm: ClosedLoopModel, q: F64, branch: str, what: str) -> None:
         raise InputError(f"branch must be 'principal' or 'any', got {branch!r}")
     if branch == "any" or cm.geometry is None:
         return
-    dev = _branch_deviation(cm, q)
-    if dev > BRANCH_TOL:
-        raise WrongBranch("principal", dev, f"{what}: the joints are not the closed form's principal branch "
-                          "(e.g. θ3 shifted by 180°); pass branch='any' to accept it")
+    joints = q[cm.leg_q_index]
+    dev = principal_violation(cm.geometry.theta2_home, joints, cm.home_length + joints[:, 3])
+    if dev >= 0.0:
+        _raise_wrong_branch(dev, what)
+
+
+def _raise_wrong_branch(dev: float, what: str) -> None:
+    raise WrongBranch("principal", dev, f"{what}: the joints are not the closed form's principal branch "
+                      "(|θ2 + θ2_home| or |θ5 - θ2_home| beyond 90°, e.g. θ3 shifted by 180°); pass "
+                      "branch='any' to accept it")
+
+
+def _wrap_angles(cm: ClosedLoopModel, q: F64) -> None:
+    """Wrap the leg angles of ``q`` into (-π, π] in place (the closed form's convention; same configuration)."""
+    idx = cm.leg_q_index[:, [0, 1, 2, 4, 5]]
+    vals = q[idx]
+    flat = vals.ravel().tolist()
+    if not (max(flat) <= math.pi and min(flat) > -math.pi):  # rare: a warm start 2π away
+        q[idx] = -_wrap(-vals)
 
 
 def closed_form_start(cm: ClosedLoopModel, position: ArrayLike, rotation: ArrayLike | None = None,
@@ -195,45 +241,136 @@ def forward_start(cm: ClosedLoopModel, lengths: ArrayLike, mode: Mode = "up") ->
     return cm.q_from(p, None, cf.leg_joint_values(g, p)[0])
 
 
+#: a factorisation computed where the residual was below this [m | rad] is reused for the next step:
+#: its Jacobian is then within O(1e-5) of the current one, so the step still contracts the error by ~1e-5
+#: (Newton's quadratic rate is kept to working precision while a factorisation is saved)
+REUSE_BELOW = 1e-5
+
+
+class _Workspace:
+    """Preallocated buffers of Newton's method on one model for one set of unknowns (velocity indices)."""
+
+    def __init__(self, cm: ClosedLoopModel, v_idx: NDArray[np.int64]) -> None:
+        model = cm.model
+        self.model, self.data = model, cm.data
+        self.pairs = tuple(zip(cm.constraints, cm.constraint_datas, strict=True))
+        n_r = 6 * len(self.pairs)
+        self.v_idx = np.asarray(v_idx, dtype=np.int64).copy()
+        self.r = np.empty(n_r)
+        self.full = np.empty((n_r, model.nv))
+        self.jac = np.empty((n_r, len(self.v_idx)))
+        self.square = len(self.v_idx) == n_r
+        self.lu = eigenpy.PartialPivLU(n_r) if self.square else None
+        # unknowns that are all one-DOF joints (nq = nv = 1) update q in place: q[i] -= step (no integrate)
+        q_of_v = np.full(model.nv, -1, dtype=np.int64)
+        for jid in range(1, model.njoints):
+            if model.nqs[jid] == 1 and model.nvs[jid] == 1:
+                q_of_v[model.idx_vs[jid]] = model.idx_qs[jid]
+        q_idx = q_of_v[self.v_idx]
+        self.q_idx: NDArray[np.int64] | slice | None = q_idx if bool(np.all(q_idx >= 0)) else None
+        self.v_cols: NDArray[np.int64] | slice = self.v_idx
+        if self.q_idx is not None and _is_range(q_idx):  # contiguous: slices instead of fancy indexing
+            self.q_idx = slice(int(q_idx[0]), int(q_idx[-1]) + 1)
+        if _is_range(self.v_idx):
+            self.v_cols = slice(int(self.v_idx[0]), int(self.v_idx[-1]) + 1)
+        self.dv = np.zeros(model.nv)
+
+    def residual(self, q: F64, jacobian: bool) -> float:
+        """Kinematics at q (with joint Jacobians if asked), the residual into ``self.r``; its infinity norm."""
+        model, data, r = self.model, self.data, self.r
+        if jacobian:
+            pin.computeJointJacobians(model, data, q)
+        else:
+            pin.forwardKinematics(model, data, q)
+        k = 0
+        for c, d in self.pairs:
+            c.calc(model, data, d)
+            r[k : k + 6] = d.constraint_position_error
+            k += 6
+        rl = r.tolist()  # a Python max over 18 floats: a numpy reduction costs more than the whole list
+        res = max(max(rl), -min(rl))
+        return res if math.isfinite(res) else math.inf
+
+    def factorise(self) -> None:
+        """:meth:`jacobian`, then its LU factorisation (square systems)."""
+        self.jacobian()
+        if self.lu is not None:
+            self.lu.compute(self.jac)
+
+    def jacobian(self) -> F64:
+        """Closure Jacobian w.r.t. the unknowns into ``self.jac`` (rows: closure k in the local frame of its
+        leg-side frame c1), at the configuration of the last :meth:`residual` with ``jacobian=True``."""
+        model, data, full = self.model, self.data, self.full
+        k = 0
+        for c, d in self.pairs:
+            full[k : k + 6] = c.jacobian(model, data, d)
+            k += 6
+        if isinstance(self.v_cols, slice):
+            self.jac[:] = full[:, self.v_cols]
+        else:
+            np.take(full, self.v_cols, axis=1, out=self.jac)
+        return self.jac
+
+    def step(self) -> F64:
+        """Newton / Gauss-Newton step solving ``J s = r`` with the current factorisation."""
+        if self.lu is not None:
+            return np.asarray(self.lu.solve(self.r))
+        return np.asarray(np.linalg.lstsq(self.jac, self.r, rcond=None)[0])
+
+
+def _is_range(idx: NDArray[np.int64]) -> bool:
+    """True if ``idx`` is a non-empty run of consecutive increasing integers."""
+    return len(idx) > 0 and bool(np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))))
+
+
+def _workspace(cm: ClosedLoopModel, v_idx: NDArray[np.int64]) -> _Workspace:
+    key = ("newton", v_idx.tobytes())
+    ws = cm.scratch.get(key)
+    if not isinstance(ws, _Workspace) or ws.data is not cm.data:  # (a model whose data was replaced)
+        ws = _Workspace(cm, v_idx)
+        cm.scratch[key] = ws
+    return ws
+
+
 def _newton(
     cm: ClosedLoopModel, q: F64, v_idx: NDArray[np.int64], tol: float, max_iter: int, detail: str
 ) -> tuple[F64, float, int]:
-    """Newton (square system) / Gauss-Newton on the closure residual over velocity indices ``v_idx``."""
-    model = cm.model
-    square = len(v_idx) == 6 * len(cm.constraints)
-    dv = np.zeros(model.nv)
-    res = float("inf")
+    """Newton (square system) / Gauss-Newton on the closure residual over velocity indices ``v_idx``.
+
+    One kinematics pass per iteration (residual and, when needed, the joint Jacobians in the same pass),
+    at most one factorisation per iteration (none when the last one was made close enough to the
+    solution, :data:`REUSE_BELOW`), buffers preallocated per model. ``q`` is updated in place.
+    """
+    ws = _workspace(cm, v_idx)
+    factor_res = math.inf  # residual where the current factorisation was computed (inf: none yet)
+    res = math.inf
     for it in range(max_iter + 1):
-        # a warm start is rarely converged: evaluate residual and Jacobian in one kinematics pass;
-        # after a Newton step convergence is likely: evaluate the residual alone first
-        if it == 0:
-            r, jac_full = cm.closure_residual_and_jacobian(q)
-        else:
-            r = cm.closure_residual(q)
-        res = float(abs(r).max())
+        need_jac = factor_res >= REUSE_BELOW
+        res = ws.residual(q, jacobian=need_jac)
         if res < tol:
             return q, res, it
         if it == max_iter:
             break
-        if it > 0:
-            jac_full = cm.closure_jacobian(q)
-        jac = jac_full[:, v_idx]
-        if square:
-            try:  # LAPACK gesv through numpy (scipy's would cost 0.4 s of import in every CLI call)
-                step = np.linalg.solve(jac, r)
-            except np.linalg.LinAlgError:
-                step = np.full(len(v_idx), np.nan)
-        else:
-            step = np.linalg.lstsq(jac, r, rcond=None)[0]
-        if not np.isfinite(step).all():
-            sv = np.linalg.svd(cm.closure_jacobian(q)[:, v_idx], compute_uv=False)
-            raise SingularPose("closure", float(sv[-1] / sv[0]), 1e-15,
+        if not need_jac and res > 1e-3 * factor_res:  # the reused factorisation stopped contracting fast
+            res = ws.residual(q, jacobian=True)
+            need_jac = True
+        if need_jac:
+            ws.factorise()
+            factor_res = res
+        step = ws.step()
+        s = step.tolist()
+        if not math.isfinite(sum(s)):
+            sv = np.linalg.svd(ws.jac, compute_uv=False)
+            raise SingularPose("closure", float(sv[-1] / sv[0]) if sv[0] > 0 else 0.0, 1e-15,
                                f"closure Jacobian singular ({detail})")
-        big = abs(step).max()
+        big = max(map(abs, s))
         if big > MAX_STEP:
             step *= MAX_STEP / big
-        dv[v_idx] = -step
-        q = pin.integrate(model, q, dv)
+        if ws.q_idx is not None:
+            q[ws.q_idx] -= step
+        else:
+            ws.dv[ws.v_idx] = -step
+            q[:] = pin.integrate(cm.model, q, ws.dv)
     raise ClosureNotConverged(res, max_iter, detail)
 
 
@@ -273,25 +410,60 @@ def solve_pose(
     """
     if torsion not in ("free", "locked"):
         raise InputError(f"torsion must be 'free' or 'locked', got {torsion!r}")
-    p = _check_position(position)
-    r = _check_rotation(rotation)
-    if cm.geometry is not None:
-        g = cm.geometry
-        lengths = np.linalg.norm(p + g.platform_points @ r.T - g.base_points, axis=1)
-        _check_lengths(cm, lengths)
-        if check_limits:
-            cf.check_joint_limits(g, cf.leg_joint_values(g, p, r))
     if branch not in ("principal", "any"):
         raise InputError(f"branch must be 'principal' or 'any', got {branch!r}")
+    p = _check_position(position)
+    r = _check_rotation(rotation)
+    g = cm.geometry
+    start = None  # closed-form joints (3, 6) when computed
+    if g is not None:
+        _check_lengths(cm, _leg_lengths(g, p, r))
+        if check_limits and (branch == "any" or q0 is None):  # branch "any": limits of the closed form's joints
+            start = cf.leg_joint_values(g, p, r)[0]
+            cf.check_joint_limits(g, start)
     if q0 is None:
-        q = cm.q_home() if cm.geometry is None else closed_form_start(cm, p, r, torsion)
+        if g is None:
+            q = cm.q_home()
+        else:
+            joints = cf.leg_joint_values(g, p, r)[0] if start is None else start
+            if torsion == "locked":
+                joints[:, 2] = 0.0
+            q = cm.q_from(p, r, joints)
     else:
         q = np.array(q0, dtype=float)
     if q.shape != (cm.model.nq,):
         raise InputError(f"q0 must have shape ({cm.model.nq},), got {q.shape}")
-    sol = _solve_pose_checked(cm, p, r, torsion, q, tol, max_iter)
-    _check_branch(cm, sol.q, branch, "pose solve")
+    try:
+        sol = _solve_pose_checked(cm, p, r, torsion, q, tol, max_iter)
+        if branch == "principal" and g is not None:
+            joints = sol.joints.tolist()
+            dev = principal_violation(g.theta2_home, joints, [cm.home_length + row[3] for row in joints])
+            if dev >= 0.0:
+                _raise_wrong_branch(dev, "pose solve")
+    except (ClosureNotConverged, SingularPose, WrongBranch):
+        if g is not None and check_limits and start is None:  # a pose beyond the ranges is reported as such
+            cf.check_joint_limits(g, cf.leg_joint_values(g, p, r))
+        raise
+    if branch == "principal" and g is not None:
+        _wrap_angles(cm, sol.q)
+        joints = sol.q[cm.leg_q_index]
+        if check_limits and start is None and not cf.joints_within_limits(g, joints):
+            cf.check_joint_limits(g, joints)
+        sol = JointSolution(p, r, torsion, sol.q, joints, sol.lengths, sol.residual, sol.iterations)
     return sol
+
+
+def _leg_lengths(g: Geometry, p: F64, r: F64) -> F64:
+    """|p + R a_k - b_k| of the three legs [m] (scalar arithmetic: one pose, no numpy reductions)."""
+    x, y, z = p.tolist()
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r.tolist()
+    out = []
+    for (ax, ay, az), (bx, by, bz) in zip(g.platform_points.tolist(), g.base_points.tolist(), strict=True):
+        vx = x + r00 * ax + r01 * ay + r02 * az - bx
+        vy = y + r10 * ax + r11 * ay + r12 * az - by
+        vz = z + r20 * ax + r21 * ay + r22 * az - bz
+        out.append(math.sqrt(vx * vx + vy * vy + vz * vz))
+    return np.array(out)
 
 
 def _solve_pose_checked(
