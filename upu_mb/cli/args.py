@@ -232,37 +232,22 @@ def native_stderr_captured() -> Iterator[list[str]]:
 
 @contextlib.contextmanager
 def atomic_output(path: Path, newline: str | None = None) -> Iterator[IO[str]]:
-    """Open a text file for writing that appears at ``path`` only when complete.
+    """Open a text file for writing that appears at ``path`` only when complete (:mod:`upu_mb.fileio`).
 
-    Writes to a temporary file in the same directory (created if missing) and ``os.replace``-s it over
-    ``path`` when the block exits normally; on an exception (an interrupt, a kill signal turned into
-    one, a disk error) the temporary file is removed and the previous ``path`` is left as it was.
+    The folder is created if missing; on an exception (an interrupt, a kill signal turned into one, a
+    disk error) the temporary file is removed and the previous ``path`` is left as it was.
 
     Raises:
         InputError: the directory or the file cannot be written.
     """
-    import tempfile
-
     from upu_mb.errors import InputError
+    from upu_mb.fileio import atomic_open
 
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise InputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a normal file honours the umask
-        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
+        with atomic_open(path, "w", newline=newline, mkdir=True) as fh:
             yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    except OSError as exc:  # the folder, the temporary file, a write or the rename (the old file is kept)
+        raise InputError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
 
 
 def add_json_arg(p: argparse.ArgumentParser) -> None:

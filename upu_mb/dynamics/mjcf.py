@@ -21,8 +21,6 @@ of both MuJoCo and Pinocchio would drop the closures. Conventions:
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Literal
 
@@ -30,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from upu_mb.errors import InputError
+from upu_mb.fileio import write_text
 from upu_mb.geometry import Geometry
 from upu_mb.kinematics.urdf import (
     BASE_THICKNESS,
@@ -183,10 +182,7 @@ def write_mjcf(geom: Geometry, out: str | Path, actuator: ActuatorKind = "positi
         raise InputError(f"output folder {str(path.parent)!r} does not exist")
     text = generate_mjcf(geom, actuator, kp, kv)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        write_text(path, text)
     except OSError as exc:
         raise InputError(f"cannot write {str(path)!r}: {exc.strerror}") from exc
     return path

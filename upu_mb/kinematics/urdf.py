@@ -20,7 +20,6 @@ clear of its own U-joint centres so that leg-base and leg-platform distances are
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +28,7 @@ import yaml
 from numpy.typing import NDArray
 
 from upu_mb.errors import InputError, ModelMismatch
+from upu_mb.fileio import write_text
 from upu_mb.geometry import Geometry
 from upu_mb.kinematics import chain
 from upu_mb.rotations import matrix_to_rpy
@@ -294,12 +294,7 @@ def write_urdf(geom: Geometry, out_dir: str | Path) -> tuple[Path, Path]:
         urdf_path = d / f"{geom.name}.urdf"
         side_path = d / f"{geom.name}{SIDECAR_SUFFIX}"
         for path, text in ((urdf_path, generate_urdf(geom)), (side_path, generate_sidecar(geom))):
-            tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-            try:
-                tmp.write_text(text, encoding="utf-8")
-                os.replace(tmp, path)  # atomic: a reader never sees a half-written file
-            finally:
-                tmp.unlink(missing_ok=True)
+            write_text(path, text)  # atomic: a reader never sees a half-written file
     except OSError as exc:
         raise InputError(f"cannot write URDF to {str(d)!r}: {exc.strerror}") from exc
     return urdf_path, side_path

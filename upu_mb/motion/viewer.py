@@ -30,6 +30,7 @@ import umsgpack
 from numpy.typing import ArrayLike, NDArray
 
 from upu_mb.errors import InputError
+from upu_mb.fileio import atomic_path, write_text
 from upu_mb.geometry import Geometry
 from upu_mb.kinematics import closed_form as cf
 from upu_mb.motion.collision import BodyModel, as_rotations, body_model, cylinder_endpoints, platform_disc_transform
@@ -232,8 +233,7 @@ def write_html(out: str | FsPath, geom: Geometry, position: ArrayLike | None = N
         raise InputError(f"view output must be an .html file, got {str(o)!r}")
     html = scene_html(geom, position, path, server=server, rotation=rotation)
     try:
-        o.parent.mkdir(parents=True, exist_ok=True)
-        o.write_text(html, encoding="utf-8")
+        write_text(o, html, mkdir=True)
     except OSError as exc:
         raise InputError(f"cannot write {str(o)!r}: {exc.strerror}") from exc
     return o
@@ -281,7 +281,11 @@ def render_png(out: str | FsPath, geom: Geometry, position: ArrayLike, path: Arr
             title += f", rpy ({rpy[0]:.2f}, {rpy[1]:.2f}, {rpy[2]:.2f}) deg"
     ax.set_title(title)
     o = FsPath(out)
-    o.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(o, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        with atomic_path(o, mkdir=True) as tmp:
+            fig.savefig(tmp, format="png", dpi=120, bbox_inches="tight")
+    except OSError as exc:
+        raise InputError(f"cannot write {str(o)!r}: {exc.strerror or exc}") from exc
+    finally:
+        plt.close(fig)
     return o

@@ -31,6 +31,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from upu_mb.fileio import write_bytes
 from upu_mb.paper.statements import Statement
 from upu_mb.report.sections._base import Problem, SectionResult
 
@@ -301,10 +302,7 @@ def store(root: Path, sid: str, key: str, res: SectionResult) -> None:
     try:
         root.mkdir(parents=True, exist_ok=True)
         final = entry_path(root, sid, key)
-        tmp = root / f".{final.name}.{os.getpid()}.tmp"
-        with tmp.open("wb") as f:
-            f.write(encode(key, res))
-        os.replace(tmp, final)
+        write_bytes(final, encode(key, res))
         olds = sorted(root.glob(f"{sid}-*{SUFFIX}"), key=lambda p: p.stat().st_mtime, reverse=True)
         for old in olds[KEEP_PER_SECTION:]:
             old.unlink(missing_ok=True)

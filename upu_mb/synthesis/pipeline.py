@@ -25,9 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from upu_mb.fileio import write_bytes, write_text
 from upu_mb.synthesis.results import SweepAnswer, answer, best_toml, summary_dict
 from upu_mb.synthesis.space import NUMERIC_KEYS, Requirements, Space, load_requirements, load_space
-from upu_mb.synthesis.sweep import SweepRun, read_parts, run_sweep, write_bytes_atomic, write_text_atomic
+from upu_mb.synthesis.sweep import SweepRun, read_parts, run_sweep
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ def _write_csv(path: Path, arrow_table: Any) -> None:
 
     buf = io.BytesIO()
     pacsv.write_csv(arrow_table, buf)
-    write_bytes_atomic(path, buf.getvalue())
+    write_bytes(path, buf.getvalue())
 
 
 def finalize(out: Path, req: Requirements, space: Space, run: SweepRun) -> SynthesisResult:
@@ -66,16 +67,16 @@ def finalize(out: Path, req: Requirements, space: Space, run: SweepRun) -> Synth
     ans = answer(table, req)  # may raise RequirementsUnmet after the table is written
     _write_csv(out / "pareto.csv", at.take(np.flatnonzero(ans.front)))
     did = int(table["design_id"][ans.best_row])
-    write_text_atomic(out / "best.toml", best_toml(
+    write_text(out / "best.toml", best_toml(
         ans.best_geometry, f"best design #{did} of the sweep in {out.name} for objectives "
         + ", ".join(("-" if s < 0 else "") + n for n, s in req.objectives)))
     summary = summary_dict(table, req, ans)
     summary["run"] = {"executor": run.executor, "elapsed_s": run.elapsed, "computed_batches": run.computed_batches,
                       "n_batches": run.n_batches, "batch_size": run.batch_size}
-    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     files += [out / "pareto.csv", out / "best.toml", out / "summary.json"]
-    write_bytes_atomic(out / "front.png", front_png(table, req, ans))
-    write_bytes_atomic(out / "sensitivity.png", sensitivity_png(table, req, space))
+    write_bytes(out / "front.png", front_png(table, req, ans))
+    write_bytes(out / "sensitivity.png", sensitivity_png(table, req, space))
     files += [out / "front.png", out / "sensitivity.png"]
     return SynthesisResult(run, table, ans, summary, tuple(files))
 

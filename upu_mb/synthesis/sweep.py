@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from upu_mb.errors import GeometryError, InputError, UpuError
+from upu_mb.fileio import atomic_path, write_text
 from upu_mb.geometry import ARRANGEMENTS, geometry_from_dict
 from upu_mb.synthesis.scores import ScoreSettings, score_columns, score_geometry
 from upu_mb.synthesis.space import NUMERIC_KEYS, Space
@@ -98,35 +99,11 @@ def arrow_schema(settings: ScoreSettings) -> Any:
 
 
 def write_parquet_atomic(table: Any, path: Path) -> None:
-    """Write a pyarrow table to ``path`` through a temporary file in the same directory + rename."""
+    """Write a pyarrow table to ``path`` atomically (:func:`upu_mb.fileio.atomic_path`)."""
     import pyarrow.parquet as pq
 
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write text through a temporary file in the same directory + rename."""
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write bytes through a temporary file in the same directory + rename."""
-    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _write_part(out: Path, batch: int, rows: list[dict[str, Any]], settings: ScoreSettings) -> None:
@@ -302,7 +279,7 @@ def run_sweep(space: Space, settings: ScoreSettings, out_dir: str | Path, worker
     n_batches = max(1, math.ceil(len(des) / batch_size))
     manifest = {"fingerprint": fp, "n_designs": len(des), "batch_size": batch_size, "n_batches": n_batches,
                 "settings": asdict(settings), "space": space.raw, "schema": SCHEMA_VERSION}
-    write_text_atomic(out / MANIFEST, json.dumps(manifest, indent=2, default=str))
+    write_text(out / MANIFEST, json.dumps(manifest, indent=2, default=str))
     done = finished_batches(out, n_batches)
     todo = [b for b in range(n_batches) if b not in done]
     batches = {b: des[b * batch_size:(b + 1) * batch_size] for b in todo}
@@ -371,7 +348,5 @@ __all__ = [
     "finished_batches",
     "read_parts",
     "run_sweep",
-    "write_bytes_atomic",
     "write_parquet_atomic",
-    "write_text_atomic",
 ]
