@@ -270,7 +270,7 @@ def _check_lengths(bad: int, lengths: F64) -> None:
     if bad:
         n, k = np.argwhere(~((lengths > 0.0) & np.isfinite(lengths)))[0]
         raise InputError(f"{bad} leg(s) of zero or non-finite length (first: pose index {n}, leg {k + 1}): "
-                         "platform point on its base point")
+                         "a platform point on its base point, or coordinates beyond ~1e150 m")
 
 
 def translation_batch(geom: Geometry, positions: ArrayLike, out: TranslationBatch | None = None,
