@@ -18,7 +18,6 @@ from numpy.typing import ArrayLike, NDArray
 from upu_mb.errors import InputError, JointLimitExceeded, PoseUnreachable
 from upu_mb.geometry import JOINT_LIMIT_TOL, STROKE_TOL, Geometry
 from upu_mb.kinematics import chain
-from upu_mb.rotations import rot_y, rot_z
 
 F64 = NDArray[np.float64]
 
@@ -147,13 +146,18 @@ def leg_joint_values(geom: Geometry, p: ArrayLike, rot: ArrayLike | None = None)
     u_loc = np.einsum("kji,nkj->nki", r01, v / length[..., None])
     psi = np.arcsin(np.clip(u_loc[..., 1], -1.0, 1.0))
     th1 = np.arctan2(-u_loc[..., 2], u_loc[..., 0])
-    # relative rotation of F7 in F1 axes: R_0_1^T R R_0_1
-    rel = np.einsum("kji,njl,klm->nkim", r01, r, r01)
-    pre = rot_y(th1) @ rot_z(psi)
-    m = np.swapaxes(pre, -1, -2) @ rel  # = Rx(θ3) Rz(θ5 - θ2h) Ry(θ6)
-    th3 = np.arctan2(m[..., 2, 1], m[..., 1, 1])
-    bb = np.arcsin(np.clip(-m[..., 0, 1], -1.0, 1.0))
-    th6 = np.arctan2(m[..., 0, 2], m[..., 0, 0])
+    # relative rotation of F7 in F1 axes: rel = R_0_1^T R R_0_1, (N, 3, 3, 3)
+    rel = np.swapaxes(r01, -1, -2) @ (r[:, None] @ r01)
+    # m = (Ry(θ1) Rz(ψ))^T rel = Rx(θ3) Rz(θ5 - θ2h) Ry(θ6), written out row by row: only the five
+    # entries the angles need are formed (m00, m01, m02 from row 0; m11; m21)
+    c1, s1, cp, sp = np.cos(th1), np.sin(th1), np.cos(psi), np.sin(psi)
+    a0 = c1[..., None] * rel[..., 0, :] - s1[..., None] * rel[..., 2, :]  # row 0 of Ry(θ1)^T rel
+    m0 = cp[..., None] * a0 + sp[..., None] * rel[..., 1, :]  # row 0 of m
+    m11 = cp * rel[..., 1, 1] - sp * a0[..., 1]
+    m21 = s1 * rel[..., 0, 1] + c1 * rel[..., 2, 1]
+    th3 = np.arctan2(m21, m11)
+    bb = np.arcsin(np.clip(-m0[..., 1], -1.0, 1.0))
+    th6 = np.arctan2(m0[..., 2], m0[..., 0])
     th2h = geom.theta2_home
     return np.stack([th1, psi - th2h, th3, length - geom.home_length, bb + th2h, th6], axis=-1)
 
