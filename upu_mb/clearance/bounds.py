@@ -26,15 +26,30 @@ order [v; ω] (x, y, z [m], rx, ry, rz [rad]: ``COMPONENTS``); the norms are ‖
 from __future__ import annotations
 
 import math
+import os
+import threading
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import product
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from upu_mb.clearance.model import COMPONENTS, ROT, TRANS, ClearanceSpec, ErrorModel
+from upu_mb.clearance.model import (
+    COMPILED_MIN,
+    COMPONENTS,
+    ROT,
+    TRANS,
+    ClearanceSpec,
+    ErrorModel,
+    MapMethod,
+    as_batch,
+    fill_maps,
+    fill_worst,
+)
 from upu_mb.errors import InputError, SolverFailed
+from upu_mb.geometry import Geometry
 from upu_mb.units import to_deg
 
 if TYPE_CHECKING:  # cvxpy is imported where a problem is built (it costs ~1 s of start-up)
@@ -73,6 +88,46 @@ def _is_box(spec: ClearanceSpec) -> list[bool]:
     return [s.shape in ("interval", "box") for s in spec.sources]
 
 
+@dataclass(frozen=True)
+class _Group:
+    """Sources of one set type and dimension: ``first`` state column (n_g,), ``sizes`` (n_g,), ``index`` in the spec."""
+
+    box: bool
+    dim: int
+    first: NDArray[np.int64]
+    sizes: F64
+    index: NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """A spec's state columns grouped for whole-array support functions (no per-source Python loop).
+
+    ``box_weight`` (M,): the size on every interval/box column, 0 elsewhere; ``groups``: sources by
+    (box or round, dimension).
+    """
+
+    box_weight: F64
+    has_box: bool
+    groups: tuple[_Group, ...]
+
+
+@lru_cache(maxsize=64)
+def _layout(spec: ClearanceSpec) -> _Layout:
+    off = spec.offsets
+    w = np.zeros(spec.n_vars)
+    keys: dict[tuple[bool, int], list[int]] = {}
+    for k, (src, box) in enumerate(zip(spec.sources, _is_box(spec), strict=True)):
+        if box:
+            w[off[k]:off[k + 1]] = src.size
+        keys.setdefault((box, src.dim), []).append(k)
+    groups = tuple(_Group(box, dim, np.array([off[k] for k in ks], dtype=np.int64),
+                          np.array([spec.sources[k].size for k in ks]), np.array(ks, dtype=np.int64))
+                   for (box, dim), ks in sorted(keys.items()))
+    w.setflags(write=False)
+    return _Layout(w, bool(np.any(_is_box(spec))), groups)
+
+
 def support(mat: F64, spec: ClearanceSpec, w: F64) -> F64:
     """``Σ_j h_j(A_jᵀ w)`` for maps ``mat`` (..., R, M) and directions ``w`` (..., D, R) -> (..., D)."""
     g = np.einsum("...dr,...rm->...dm", w, mat)
@@ -80,26 +135,29 @@ def support(mat: F64, spec: ClearanceSpec, w: F64) -> F64:
 
 
 def _support_g(g: F64, spec: ClearanceSpec) -> F64:
-    out = np.zeros(g.shape[:-1])
-    off = spec.offsets
-    for k, (src, box) in enumerate(zip(spec.sources, _is_box(spec), strict=True)):
-        blk = g[..., off[k]:off[k + 1]]
-        out += src.size * (np.abs(blk).sum(-1) if box else np.linalg.norm(blk, axis=-1))
-    return out
+    """``Σ_j h_j(g_j)`` over the last axis (M) of ``g``: ``c Σ|g_k|`` per box, ``r ‖g_j‖`` per disk/ball."""
+    lay = _layout(spec)
+    out = np.abs(g) @ lay.box_weight if lay.has_box else np.zeros(g.shape[:-1])
+    for grp in lay.groups:
+        if not grp.box:
+            sq = g[..., grp.first] ** 2
+            for k in range(1, grp.dim):
+                sq += g[..., grp.first + k] ** 2
+            out = out + np.sqrt(sq) @ grp.sizes
+    return np.asarray(out, dtype=float)
 
 
 def maximizer(mat: F64, spec: ClearanceSpec, w: F64) -> F64:
     """A state ``s*`` (..., M) attaining ``max_s wᵀ A s`` for ``mat`` (..., R, M), ``w`` (..., R)."""
     g = np.einsum("...r,...rm->...m", w, mat)
-    s = np.zeros_like(g)
-    off = spec.offsets
-    for k, (src, box) in enumerate(zip(spec.sources, _is_box(spec), strict=True)):
-        blk = g[..., off[k]:off[k + 1]]
-        if box:
-            s[..., off[k]:off[k + 1]] = src.size * np.where(blk >= 0, 1.0, -1.0)
-        else:
+    lay = _layout(spec)
+    s = np.where(g >= 0, 1.0, -1.0) * lay.box_weight  # box coordinates (0 on the round ones, set below)
+    for grp in lay.groups:
+        if not grp.box:
+            cols = grp.first[:, None] + np.arange(grp.dim)  # (n_g, m)
+            blk = g[..., cols]  # (..., n_g, m)
             nrm = np.linalg.norm(blk, axis=-1, keepdims=True)
-            s[..., off[k]:off[k + 1]] = src.size * np.divide(blk, nrm, out=np.zeros_like(blk), where=nrm > 0)
+            s[..., cols] = grp.sizes[:, None] * np.divide(blk, nrm, out=np.zeros_like(blk), where=nrm > 0)
     return s
 
 
@@ -113,17 +171,117 @@ def per_source_norm_max(mat: F64, spec: ClearanceSpec) -> F64:
 
     Exact: box -> vertex enumeration (≤ 8 vertices), disk/ball -> r·σ_max(A_j).
     """
-    off = spec.offsets
-    out = []
-    for k, (src, box) in enumerate(zip(spec.sources, _is_box(spec), strict=True)):
-        blk = mat[..., off[k]:off[k + 1]]
-        if box:
-            verts = np.array(list(product((-1.0, 1.0), repeat=src.dim)))  # (V, m)
-            out.append(src.size * np.linalg.norm(np.einsum("...rm,vm->...vr", blk, verts), axis=-1).max(-1))
+    m3 = np.asarray(mat, dtype=float)
+    out = np.empty((*m3.shape[:-2], len(spec.sources)))
+    for grp in _layout(spec).groups:
+        cols = grp.first[:, None] + np.arange(grp.dim)  # (n_g, m)
+        blk = m3[..., cols]  # (..., R, n_g, m)
+        if grp.box:
+            verts = np.array(list(product((-1.0, 1.0), repeat=grp.dim)))  # (V, m)
+            val = np.linalg.norm(np.einsum("...rgm,vm->...gvr", blk, verts), axis=-1).max(-1)
+        elif grp.dim == 1:  # pragma: no cover - a round set is 2-D or 3-D
+            val = np.linalg.norm(blk[..., 0], axis=-2)
         else:
-            out.append(src.size * np.linalg.norm(blk, ord=2, axis=(-2, -1)) if blk.ndim == 2
-                       else src.size * np.linalg.svd(blk, compute_uv=False)[..., 0])
-    return np.stack(out, axis=-1)
+            val = np.linalg.svd(np.moveaxis(blk, -3, -2), compute_uv=False)[..., 0]  # (..., n_g, R, m)
+        out[..., grp.index] = grp.sizes * val
+    return out
+
+
+#: poses per chunk of :func:`worst_case_map`: two (chunk, 6, M) map buffers of ~0.5 MB each for a
+#: 72-coordinate spec stay in cache and are reused, so time and memory are linear in N
+MAP_CHUNK = 1024
+
+
+@dataclass(frozen=True)
+class WorstCaseMap:
+    """Closed-form worst case at N poses (the clearance map).
+
+    Attributes:
+        positions (N, 3) [m], rotations (N, 3, 3), spec: inputs.
+        worst: (N, 6) exact closed-loop worst case per component ``Σ_j h_j(A_jᵀ e_k)``
+            (x, y, z [m], rx, ry, rz [rad]; δx base-aligned at the platform centre).
+        serial_sum: (N, 6) serial absolute sum per component (estimate (a) of this module).
+        rcond, rotational_measure: (N,) as :class:`~upu_mb.clearance.model.BatchMap` (non-finite
+            ``worst`` where the closure system is singular, ``rcond`` ≈ 0).
+    """
+
+    positions: F64
+    rotations: F64
+    spec: ClearanceSpec
+    worst: F64
+    serial_sum: F64
+    rcond: F64
+    rotational_measure: F64
+
+
+def worst_case_map(geom: Geometry, positions: ArrayLike, spec: ClearanceSpec, rotations: ArrayLike | None = None,
+                   chunk: int = MAP_CHUNK, method: MapMethod = "auto",
+                   threads: int | None = None) -> WorstCaseMap:
+    """Per-component worst case and serial sum at N poses, chunked (linear time, O(chunk) memory).
+
+    Compiled path: the support functions fused into the map kernel
+    (:func:`~upu_mb.clearance.model.fill_worst`), no map stored. Numpy path: the maps of each chunk
+    of poses go into one pair of reused buffers (:func:`~upu_mb.clearance.model.fill_maps`), reduced
+    at once by the support functions (:func:`component_worst`). ``method`` ("auto": compiled from
+    :data:`~upu_mb.clearance.model.COMPILED_MIN` poses) is chosen once for the whole batch, so the
+    result does not depend on ``chunk`` or ``threads`` (each pose is computed alone: bitwise the same
+    on the compiled path; ``threads`` None: one per CPU, at most one per chunk). No checks on stroke
+    or singularity.
+
+    Raises:
+        InputError: bad positions/rotations shape, ``chunk`` or ``threads`` not an integer >= 1,
+            unknown ``method``.
+    """
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
+                                or threads < 1):
+        raise InputError(f"threads must be an integer >= 1 or None, got {threads!r}")
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise InputError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if method not in ("auto", "numpy", "compiled"):
+        raise InputError(f"method must be 'auto', 'numpy' or 'compiled', got {method!r}")
+    pos, rot = as_batch(geom, positions, rotations)
+    n = len(pos)
+    size = min(int(chunk), max(n, 1))
+    if method == "auto":  # decide once for the whole batch, so that chunking does not change the path
+        method = "compiled" if n >= COMPILED_MIN else "numpy"
+    worst = np.empty((n, 6))
+    ssum = np.empty((n, 6))
+    rc = np.empty(n)
+    meas = np.empty(n)
+    starts = list(range(0, n, size))
+    n_threads = max(1, min(int(threads) if threads is not None else (os.cpu_count() or 1), len(starts)))
+    # compiled chunks release the GIL (numba nogil; numpy's reductions mostly too): one buffer pair per
+    # thread, chunks taken in order from a shared counter; every chunk's result is independent of the others
+    lock = threading.Lock()
+    nxt = iter(starts)
+
+    def work() -> None:
+        if method != "compiled":
+            closed = np.empty((size, 6, spec.n_vars))
+            serial = np.empty((size, 6, spec.n_vars))
+        while True:
+            with lock:
+                i = next(nxt, None)
+            if i is None:
+                return
+            j = min(i + size, n)
+            k = j - i
+            if method == "compiled":  # support functions fused into the kernel: no maps stored
+                fill_worst(geom, pos[i:j], rot[i:j], spec, worst[i:j], ssum[i:j], rc[i:j], meas[i:j])
+            else:
+                fill_maps(geom, pos[i:j], rot[i:j], spec, closed[:k], serial[:k], rc[i:j], meas[i:j], method)
+                worst[i:j] = _support_g(closed[:k], spec)
+                ssum[i:j] = _support_g(serial[:k], spec)
+
+    if n_threads == 1:
+        work()
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(n_threads) as ex:
+            for f in [ex.submit(work) for _ in range(n_threads)]:
+                f.result()
+    return WorstCaseMap(pos, rot, spec, worst, ssum, rc, meas)
 
 
 def hemisphere_grid(step_deg: float) -> tuple[F64, float]:
@@ -509,8 +667,9 @@ def clearance_bounds(em: ErrorModel, samples: int = 100_000, seed: int | None = 
 
 
 __all__ = [
-    "Bound", "ClearanceBounds", "Estimate", "NormBracket", "Statistical", "WorstCaseProblem", "absolute_sum",
+    "MAP_CHUNK", "Bound", "ClearanceBounds", "Estimate", "NormBracket", "Statistical", "WorstCaseMap",
+    "WorstCaseProblem", "absolute_sum",
     "clearance_bounds", "component_worst", "hemisphere_grid", "maximizer", "norm_bracket",
     "per_source_norm_max", "sample_errors", "sample_states", "statistical", "support", "variances", "worst_case",
-    "worst_case_cvxpy", "worst_case_state",
+    "worst_case_cvxpy", "worst_case_map", "worst_case_state",
 ]

@@ -38,7 +38,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from functools import lru_cache
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -263,13 +264,14 @@ def check_pose(geom: Geometry, position: ArrayLike, rotation: ArrayLike | None) 
     return p, r
 
 
-def _as_batch(geom: Geometry, positions: ArrayLike, rotations: ArrayLike | None) -> tuple[F64, F64]:
+def as_batch(geom: Geometry, positions: ArrayLike, rotations: ArrayLike | None) -> tuple[F64, F64]:
+    """Positions (N, 3) [m] and rotations (N, 3, 3) (identity if None; one (3, 3) is broadcast), checked finite."""
     pos = cf.as_positions(positions)
     if rotations is None:
         rot = np.broadcast_to(np.eye(3), (len(pos), 3, 3)).copy()
     else:
         rot = np.asarray(rotations, dtype=float)
-        if rot.ndim == 2:
+        if rot.shape == (3, 3):
             rot = np.broadcast_to(rot, (len(pos), 3, 3)).copy()
         if rot.shape != (len(pos), 3, 3) or not np.all(np.isfinite(rot)):
             raise InputError(f"rotations must have shape ({len(pos)}, 3, 3), got {np.shape(rotations)}")
@@ -346,53 +348,174 @@ def _adjoints(rots: F64, orig: F64, centre: F64) -> F64:
     return out
 
 
+#: batches of at least this many poses use the compiled kernel (:mod:`upu_mb.clearance.map_kernel`);
+#: smaller ones the numpy path (no numba import: one-pose calls stay light)
+COMPILED_MIN = 64
+#: poses per chunk of the numpy path (bounds its (chunk, 3, 6, 6, 6) adjoint temporaries: ~5 KB/pose)
+NUMPY_CHUNK = 1024
+#: the compiled kernel runs threaded (numba prange over chunks) from this many poses up
+PARALLEL_MIN = 8192
+MapMethod = Literal["auto", "numpy", "compiled"]
+
+
+@lru_cache(maxsize=64)
+def _column_table(spec: ClearanceSpec) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """Per state column (M,): leg index (0..2), joint index (:data:`JOINTS`) and local unit twist index
+    (0-2 translation along local axis k, 3-5 rotation about local axis k-3; :meth:`ClearanceSource.local_basis`)."""
+    legs: list[int] = []
+    joints: list[int] = []
+    twists: list[int] = []
+    for src in spec.sources:
+        basis = src.local_basis()
+        for c in range(basis.shape[1]):
+            legs.append(src.leg - 1)
+            joints.append(JOINTS.index(src.joint))
+            twists.append(int(np.flatnonzero(basis[:, c])[0]))
+    return (np.array(legs, dtype=np.int64), np.array(joints, dtype=np.int64), np.array(twists, dtype=np.int64))
+
+
 def batch_linear_map(geom: Geometry, positions: ArrayLike, spec: ClearanceSpec,
-                     rotations: ArrayLike | None = None) -> BatchMap:
+                     rotations: ArrayLike | None = None, method: MapMethod = "auto") -> BatchMap:
     """Closed-form closed-loop and serial maps at N poses, vectorised (no checks on stroke/singularity).
 
     Per leg i, the 4 U-joint screws S_p,i (6 × 4, twists at the platform centre) give the two
-    reciprocal wrenches W_i (left null space, by a batched complete QR); ``K = [W_1 W_2 W_3]ᵀ`` and
+    reciprocal wrenches W_i (left null space, by a complete Householder QR); ``K = [W_1 W_2 W_3]ᵀ`` and
     ``A_j = K⁻¹[:, leg i] W_iᵀ Ad_j B_j`` with ``Ad_j`` the transport of joint j's frame.
+
+    Time and memory are linear in N: the compiled kernel (``method="compiled"``, the default for
+    N >= :data:`COMPILED_MIN`) holds one pose's 6 × 6 matrices at a time and writes straight into the
+    outputs; the numpy path (``"numpy"``, the reference) works in chunks of :data:`NUMPY_CHUNK` poses.
+    Both give the same maps to round-off (tests/clearance/test_map_kernel.py).
 
     Args:
         geom: the geometry.
         positions: (N, 3) platform-centre positions in the base frame [m].
         spec: the clearance sources.
         rotations: (N, 3, 3) platform rotations; identity if None.
+        method: "auto" (compiled from :data:`COMPILED_MIN` poses), "numpy" or "compiled".
 
     Returns:
         A :class:`BatchMap`; poses with a singular K give non-finite maps and ``rcond`` ≈ 0, so callers
         at a public boundary must check ``rcond`` (see :func:`error_model_closed_form`).
     """
-    pos, rot = _as_batch(geom, positions, rotations)
+    if method not in ("auto", "numpy", "compiled"):
+        raise InputError(f"method must be 'auto', 'numpy' or 'compiled', got {method!r}")
+    pos, rot = as_batch(geom, positions, rotations)
     n = len(pos)
+    closed = np.empty((n, 6, spec.n_vars))
+    serial = np.empty((n, 6, spec.n_vars))
+    rc = np.empty(n)
+    meas = np.empty(n)
+    fill_maps(geom, pos, rot, spec, closed, serial, rc, meas, method)
+    return BatchMap(pos, rot, spec, closed, serial, meas, rc)
+
+
+def fill_maps(geom: Geometry, pos: F64, rot: F64, spec: ClearanceSpec, closed: F64, serial: F64, rcond: F64,
+              measure: F64, method: MapMethod = "auto") -> None:
+    """:func:`batch_linear_map` into preallocated outputs (no input checks: ``pos`` (n, 3) and ``rot``
+    (n, 3, 3) finite; ``closed``, ``serial`` (n, 6, M), ``rcond``, ``measure`` (n,) float64, C-contiguous).
+
+    For chunked pipelines that reuse one set of buffers over many chunks of poses (e.g.
+    :func:`upu_mb.clearance.bounds.worst_case_map`).
+    """
+    if method not in ("auto", "numpy", "compiled"):
+        raise InputError(f"method must be 'auto', 'numpy' or 'compiled', got {method!r}")
+    n = len(pos)
+    table = _column_table(spec)
+    axes = np.empty((n, 3, 2, 3))  # per leg: θ1 axis (Y1), θ2 axis (Z2) in the base frame
+    use_compiled = method == "compiled" or (method == "auto" and n >= COMPILED_MIN)
+    if n and use_compiled:
+        _compiled_map(geom, pos, rot, spec, closed, serial, rcond, axes)
+    else:
+        for i in range(0, n, NUMPY_CHUNK):
+            sl = slice(i, min(i + NUMPY_CHUNK, n))
+            _numpy_map(geom, pos[sl], rot[sl], table, closed[sl], serial[sl], rcond[sl], axes[sl])
+    measure[:] = rotational_measure(axes[:, :, 0], axes[:, :, 1])
+
+
+@lru_cache(maxsize=64)
+def _support_table(spec: ClearanceSpec) -> tuple[F64, NDArray[np.int64], F64]:
+    """Per state column (M,): the size on interval/box columns (0 elsewhere) and the disk/ball slot
+    (-1 for box columns); the slots' radii (n_round,)."""
+    box = np.zeros(spec.n_vars)
+    slot = np.full(spec.n_vars, -1, dtype=np.int64)
+    radii: list[float] = []
+    off = spec.offsets
+    for k, src in enumerate(spec.sources):
+        if src.shape in ("interval", "box"):
+            box[off[k]:off[k + 1]] = src.size
+        else:
+            slot[off[k]:off[k + 1]] = len(radii)
+            radii.append(src.size)
+    return box, slot, np.array(radii, dtype=float)
+
+
+def fill_worst(geom: Geometry, pos: F64, rot: F64, spec: ClearanceSpec, worst: F64, serial_sum: F64,
+               rcond: F64, measure: F64) -> None:
+    """Per-component closed-loop worst case and serial sum (n, 6) of n poses by the compiled kernel with
+    the support functions fused in (the maps are never stored): the values of
+    ``component_worst(batch_linear_map(...).closed_loop)`` and ``...serial`` to round-off.
+
+    No input checks (as :func:`fill_maps`); outputs C-contiguous float64.
+    """
+    from upu_mb.clearance import map_kernel as mk  # numba: imported only for batches
+
+    n = len(pos)
+    if not n:
+        return
+    axes = np.empty((n, 3, 2, 3))
+    kern: Any = mk._worst_range  # a numba dispatcher (its stub cannot count the arguments)
+    kern(0, n, *_kernel_args(geom, pos, rot, spec), *_support_table(spec), worst, serial_sum, rcond, axes)
+    measure[:] = rotational_measure(axes[:, :, 0], axes[:, :, 1])
+
+
+def _kernel_args(geom: Geometry, pos: F64, rot: F64, spec: ClearanceSpec) -> tuple[Any, ...]:
+    return (np.ascontiguousarray(pos), np.ascontiguousarray(rot), np.ascontiguousarray(geom.platform_points),
+            np.ascontiguousarray(geom.base_points), np.ascontiguousarray(geom.frame1_rotations),
+            np.cos(geom.theta2_home), np.sin(geom.theta2_home), float(geom.home_length), *_column_table(spec))
+
+
+def _compiled_map(geom: Geometry, pos: F64, rot: F64, spec: ClearanceSpec, closed: F64, serial: F64, rc: F64,
+                  axes: F64) -> None:
+    from upu_mb.clearance import map_kernel as mk  # numba: imported only for batches
+
+    n = len(pos)
+    args = _kernel_args(geom, pos, rot, spec)
+    par: Any = mk._map_parallel  # numba dispatchers (their stubs cannot count the arguments)
+    ser: Any = mk._map_range
+    if n >= PARALLEL_MIN:
+        starts = np.linspace(0, n, 65).astype(np.int64)  # 64 chunks: the result does not depend on threads
+        par(starts, *args, closed, serial, rc, axes)
+    else:
+        ser(0, n, *args, closed, serial, rc, axes)
+
+
+def _numpy_map(geom: Geometry, pos: F64, rot: F64, table: tuple[NDArray[np.int64], ...], closed: F64,
+               serial: F64, rc: F64, axes: F64) -> None:
+    """The numpy path for one chunk of poses, into the given output views (the reference implementation)."""
+    n = len(pos)
+    col_leg, col_joint, col_twist = table
     rots, orig = joint_frames(geom, pos, rot)
-    ad = _adjoints(rots, orig, pos[:, None, None, :])  # (N, 3, 6, 6, 6)
+    ad = _adjoints(rots, orig, pos[:, None, None, :])  # (n, 3, 6, 6, 6)
     axis_col = [JOINT_AXIS[name] + (0 if name == "d" else 3) for name in JOINTS]  # [v; ω] column
-    passive = np.stack([ad[:, :, j, :, axis_col[j]] for j in (0, 1, 4, 5)], axis=-1)  # (N, 3, 6, 4)
+    passive = np.stack([ad[:, :, j, :, axis_col[j]] for j in (0, 1, 4, 5)], axis=-1)  # (n, 3, 6, 4)
     qmat = np.linalg.qr(passive, mode="complete")[0]
-    wr = qmat[..., :, 4:6]  # (N, 3, 6, 2): reciprocal wrenches [f; m] (pairing = dot with [v; ω])
-    wt = np.swapaxes(wr, -1, -2)  # (N, 3, 2, 6)
+    wr = qmat[..., :, 4:6]  # (n, 3, 6, 2): reciprocal wrenches [f; m] (pairing = dot with [v; ω])
+    wt = np.swapaxes(wr, -1, -2)  # (n, 3, 2, 6)
     kmat = wt.reshape(n, 6, 6)
     scale = _twist_scale(geom.home_length)
-    rc = _rcond(kmat * scale[None, None, :])
+    rc[:] = _rcond(kmat * scale[None, None, :])
     ok = rc > 1e-14
     kinv = np.full((n, 6, 6), np.nan)
     kinv[ok] = np.linalg.inv(kmat[ok])
-    proj = np.einsum("nrik,nikc->nirc", kinv.reshape(n, 6, 3, 2), wt)  # (N, 3, 6, 6)
-    closed_blocks = []
-    serial_blocks = []
-    for src in spec.sources:
-        i, j = src.leg - 1, JOINTS.index(src.joint)
-        basis = src.local_basis()
-        c = ad[:, i, j] @ basis
-        serial_blocks.append(c)
-        closed_blocks.append(proj[:, i] @ c)
-    closed = np.concatenate(closed_blocks, axis=2)
-    serial = np.concatenate(serial_blocks, axis=2)
-    axes = chain.joint_axes(rots)
-    meas = rotational_measure(axes[:, :, 0], axes[:, :, 1])
-    return BatchMap(pos, rot, spec, closed, serial, meas, rc)
+    proj = np.einsum("nrik,nikc->nirc", kinv.reshape(n, 6, 3, 2), wt)  # (n, 3, 6, 6)
+    serial[:] = np.moveaxis(ad[:, col_leg, col_joint, :, col_twist], 0, -1)  # (M, n, 6) -> (n, 6, M)
+    for leg in range(3):
+        cols = np.flatnonzero(col_leg == leg)
+        if len(cols):
+            closed[:, :, cols] = proj[:, leg] @ serial[:, :, cols]
+    axes[:, :, 0] = rots[:, :, 0, :, JOINT_AXIS["theta1"]]
+    axes[:, :, 1] = rots[:, :, 1, :, JOINT_AXIS["theta2"]]
 
 
 def error_model_closed_form(geom: Geometry, position: ArrayLike, spec: ClearanceSpec,
@@ -509,6 +632,7 @@ def leg_world_motion(cm: ClosedLoopModel, q: ArrayLike) -> F64:
 
 
 __all__ = [
-    "COMPONENTS", "ROT", "TRANS", "BatchMap", "ClearanceSource", "ClearanceSpec", "ErrorModel", "batch_linear_map",
-    "check_pose", "error_model", "error_model_closed_form", "joint_frames", "make_spec", "torsion_only",
+    "COMPILED_MIN", "COMPONENTS", "ROT", "TRANS", "BatchMap", "ClearanceSource", "ClearanceSpec", "ErrorModel",
+    "MapMethod", "as_batch", "batch_linear_map", "check_pose", "error_model", "error_model_closed_form", "fill_maps",
+    "fill_worst", "joint_frames", "make_spec", "torsion_only",
 ]
