@@ -644,13 +644,32 @@ def _ratio(a: F64, b: F64) -> F64:
     return np.asarray(out, dtype=float)
 
 
+#: Monte Carlo engine of :func:`clearance_bounds`: "compiled" (numba, :func:`statistical`), "numpy"
+#: (:func:`upu_mb.clearance.montecarlo_numpy.statistical_numpy`: the same samples, no numba start-up) or
+#: "auto" (numpy up to :data:`NUMPY_MC_SAMPLES` samples, where numba's ~1 s start-up dominates)
+McEngine = Literal["auto", "compiled", "numpy"]
+NUMPY_MC_SAMPLES = 200_000
+
+
 def clearance_bounds(em: ErrorModel, samples: int = 100_000, seed: int | None = 0,
-                     step_deg: float = 2.0) -> ClearanceBounds:
-    """Absolute sum, exact worst case and statistical estimates at the pose of ``em``."""
+                     step_deg: float = 2.0, engine: McEngine = "auto") -> ClearanceBounds:
+    """Absolute sum, exact worst case and statistical estimates at the pose of ``em``.
+
+    ``engine`` picks the Monte Carlo implementation (:data:`McEngine`); both draw the same seeded
+    samples, so the result is the same to round-off (~1e-13 relative) whichever runs.
+    """
+    if engine not in ("auto", "compiled", "numpy"):
+        raise InputError(f"engine must be 'auto', 'compiled' or 'numpy', got {engine!r}")
+    use_numpy = engine == "numpy" or (engine == "auto" and isinstance(samples, int)
+                                      and samples <= NUMPY_MC_SAMPLES)
+    if use_numpy:
+        from upu_mb.clearance.montecarlo_numpy import statistical_numpy as stat
+    else:
+        stat = statistical
     ab = absolute_sum(em)
     wc = worst_case(em, step_deg)
-    uni = statistical(em, samples, seed, "uniform")
-    bnd = statistical(em, samples, None if seed is None else seed + 1, "boundary")  # an independent stream
+    uni = stat(em, samples, seed, "uniform")
+    bnd = stat(em, samples, None if seed is None else seed + 1, "boundary")  # an independent stream
     st = Estimate(
         "statistical", uni.mc_percentiles[99.0][:6], "statistical p99 (Monte Carlo, uniform clearances)",
         f"{samples} seeded samples (seed {seed}); RSS and boundary-contact variant in details",
@@ -667,7 +686,7 @@ def clearance_bounds(em: ErrorModel, samples: int = 100_000, seed: int | None = 
 
 
 __all__ = [
-    "MAP_CHUNK", "Bound", "ClearanceBounds", "Estimate", "NormBracket", "Statistical", "WorstCaseMap",
+    "MAP_CHUNK", "NUMPY_MC_SAMPLES", "Bound", "ClearanceBounds", "Estimate", "NormBracket", "Statistical", "WorstCaseMap",
     "WorstCaseProblem", "absolute_sum",
     "clearance_bounds", "component_worst", "hemisphere_grid", "maximizer", "norm_bracket",
     "per_source_norm_max", "sample_errors", "sample_states", "statistical", "support", "variances", "worst_case",
