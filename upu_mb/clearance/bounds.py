@@ -686,9 +686,8 @@ def clearance_bounds(em: ErrorModel, samples: int = 100_000, seed: int | None = 
 
 
 __all__ = [
-    "MAP_CHUNK", "NUMPY_MC_SAMPLES", "Bound", "ClearanceBounds", "Estimate", "NormBracket", "Statistical", "WorstCaseMap",
-    "WorstCaseProblem", "absolute_sum",
-    "clearance_bounds", "component_worst", "hemisphere_grid", "maximizer", "norm_bracket",
-    "per_source_norm_max", "sample_errors", "sample_states", "statistical", "support", "variances", "worst_case",
-    "worst_case_cvxpy", "worst_case_map", "worst_case_state",
+    "MAP_CHUNK", "NUMPY_MC_SAMPLES", "Bound", "ClearanceBounds", "Estimate", "McEngine", "NormBracket", "Statistical",
+    "WorstCaseMap", "WorstCaseProblem", "absolute_sum", "clearance_bounds", "component_worst", "hemisphere_grid",
+    "maximizer", "norm_bracket", "per_source_norm_max", "sample_errors", "sample_states", "statistical", "support",
+    "variances", "worst_case", "worst_case_cvxpy", "worst_case_map", "worst_case_state",
 ]
