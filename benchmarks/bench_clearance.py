@@ -1,5 +1,14 @@
 """Benchmark of the clearance worst-case map and Monte Carlo (prints throughput and ratios; asserts nothing).
 
+* closed-form worst-case map (issue 11 item 4), N = 10³, 10⁴, 10⁵ workspace poses (random sample of a
+  2 mm grid), full clearance model (72 state coordinates): ours = :func:`worst_case_map` (compiled
+  pose-by-pose kernel with the support functions fused in, chunks of 1024 poses, one thread per CPU)
+  against the baseline a competent user writes: the same formulas in vectorised numpy (batched LAPACK
+  QR / SVD / inverse over the full adjoints, support functions over whole arrays), chunked the same
+  way (``worst_case_map(method="numpy")``), timed identically and interleaved (best and median of
+  ``--repeats``); per-10⁴-pose time and the growth t(10⁴)/t(10³) (10 = linear). The kernel's compile
+  time (empty numba cache, a fresh process) and its load-from-cache first call are measured in
+  subprocesses and reported separately (``--no-compile`` skips them).
 * worst-case map of >= 10,000 workspace poses x 6 components, full clearance model (torsion, U-joint
   play, hinge radial/axial, prismatic radial/torsion: 72 state coordinates):
   - closed form: vectorised batch linear map + support functions;
@@ -9,19 +18,25 @@
   Both paths are cross-checked (closed form vs Pinocchio linear map on a subset; cvxpy vs closed form).
 * Monte Carlo: clearance samples per second through the linear map.
 
-Run: ``python benchmarks/bench_clearance.py [--poses N] [--cvxpy-poses N]``.
+Run: ``python benchmarks/bench_clearance.py [--only map|cvxpy|mc] [--repeats 5] [--poses N] [--cvxpy-poses N]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import cvxpy as cp
 import numpy as np
 
-from upu_mb.clearance.bounds import WorstCaseProblem, component_worst, sample_errors
+from upu_mb.clearance.bounds import WorstCaseProblem, component_worst, sample_errors, worst_case_map
 from upu_mb.clearance.design import workspace_points
 from upu_mb.clearance.model import batch_linear_map, error_model, make_spec
 from upu_mb.geometry import load_geometry
@@ -44,13 +59,97 @@ def naive_solve(a: np.ndarray, spec) -> np.ndarray:  # type: ignore[no-untyped-d
     return np.asarray(z.value)
 
 
+ROOT = Path(__file__).resolve().parents[1]
+FIRST_CALL = """
+import math, sys, time
+t0 = time.perf_counter()
+from upu_mb.clearance.bounds import worst_case_map
+from upu_mb.clearance.design import workspace_points
+from upu_mb.clearance.model import make_spec
+from upu_mb.geometry import load_geometry
+geom = load_geometry("prototype"); d = math.radians(0.05)
+spec = make_spec(d, d, 5e-6, 3e-6, 4e-6, d); pts = workspace_points(geom, 0.01)[:100]
+t1 = time.perf_counter(); worst_case_map(geom, pts, spec); t2 = time.perf_counter()
+worst_case_map(geom, pts, spec); t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
+"""
+
+
+def _first_call(cache: str) -> tuple[float, float, float]:
+    """(imports, first call, second call) [s] of a fresh process with ``NUMBA_CACHE_DIR=cache``."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True, text=True, env=env, check=True)
+    a, b, c = (float(x) for x in out.stdout.split())
+    return a, b, c
+
+
+def bench_map(repeats: int, sizes: tuple[int, ...], compile_time: bool) -> None:
+    """Worst-case map: ours (compiled, fused) vs vectorised numpy of the same formulas, interleaved."""
+    geom = load_geometry("prototype")
+    d = math.radians(0.05)
+    spec = make_spec(d, d, 5e-6, 3e-6, 4e-6, d)
+    pts_all = workspace_points(geom, 0.002)
+    rng = np.random.default_rng(0)
+    load = os.getloadavg()
+    print(f"== closed-form worst-case map: {spec.n_vars} clearance coordinates, 6 components, {repeats} repeats "
+          f"interleaved; load average {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} on {os.cpu_count()} CPUs ==")
+    if compile_time:
+        with tempfile.TemporaryDirectory() as cache:
+            imp, comp, warm = _first_call(cache)
+            _, loaded, warm2 = _first_call(cache)
+        print(f"first call, empty numba cache (fresh process): imports {imp:.2f} s, compile + 100 poses {comp:.1f} s "
+              f"(then {warm * 1e3:.1f} ms); kernel loaded from the cache: {loaded:.2f} s (then {warm2 * 1e3:.1f} ms)")
+    worst_case_map(geom, pts_all[:200], spec)  # kernel loaded (not timed)
+    results: dict[int, dict[str, list[float]]] = {}
+    for n in sizes:
+        idx = rng.choice(len(pts_all), n, replace=n > len(pts_all))
+        pts = pts_all[idx]
+        runs: dict[str, list[float]] = {"ours": [], "ours 1 thread": [], "numpy": []}
+        cpu: dict[str, list[float]] = {k: [] for k in runs}
+        cases = {"ours": {}, "ours 1 thread": {"threads": 1}, "numpy": {"method": "numpy"}}
+        reps = repeats if n <= 10_000 else max(1, repeats // 2)
+        res = {}
+        for _ in range(reps):  # round-robin: machine load hits all of them alike
+            for name, kw in cases.items():
+                t, c = time.perf_counter(), time.process_time()
+                res[name] = worst_case_map(geom, pts, spec, **kw)  # type: ignore[arg-type]
+                runs[name].append(time.perf_counter() - t)
+                cpu[name].append(time.process_time() - c)
+        diff = np.abs(res["ours"].worst - res["numpy"].worst).max() / np.abs(res["numpy"].worst).max()
+        results[n] = runs
+        print(f"N = {n:>7,}: " + "; ".join(
+            f"{name} best {min(v):.4f} s / median {statistics.median(v):.4f} s "
+            f"({min(v) / n * 1e4:.4f} s per 1e4)" for name, v in runs.items())
+            + f"; numpy/ours {min(runs['numpy']) / min(runs['ours']):.1f}x best, "
+            f"{statistics.median(runs['numpy']) / statistics.median(runs['ours']):.1f}x median; max |diff| "
+            f"{diff:.1e} of the largest value")
+        print(f"{'':>12} CPU time (process, all threads) per 1e4 poses, best: "
+              + "; ".join(f"{name} {min(v) / n * 1e4:.4f} s" for name, v in cpu.items()))
+    if 1000 in results and 10_000 in results:
+        for name in ("ours", "ours 1 thread", "numpy"):
+            g = min(results[10_000][name]) / min(results[1000][name])
+            print(f"growth t(1e4)/t(1e3), {name}: {g:.1f} (10 = linear)")
+    if 10_000 in results and 100_000 in results:
+        for name in ("ours", "ours 1 thread", "numpy"):
+            g = min(results[100_000][name]) / min(results[10_000][name])
+            print(f"growth t(1e5)/t(1e4), {name}: {g:.1f} (10 = linear)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--only", choices=("map", "cvxpy", "mc"), default=None, help="run one part only")
+    ap.add_argument("--repeats", type=int, default=5, help="timed runs per case for the map (default 5)")
+    ap.add_argument("--map-sizes", type=int, nargs="+", default=[1000, 10_000, 100_000])
+    ap.add_argument("--no-compile", action="store_true", help="skip the compile / first-call subprocesses")
     ap.add_argument("--poses", type=int, default=10_000)
     ap.add_argument("--cvxpy-poses", type=int, default=0, help="poses for the DPP path (default: all)")
     ap.add_argument("--naive-poses", type=int, default=40)
     ap.add_argument("--mc-samples", type=int, default=2_000_000)
     args = ap.parse_args()
+    if args.only in (None, "map"):
+        bench_map(args.repeats, tuple(args.map_sizes), not args.no_compile)
+        if args.only == "map":
+            return
     geom = load_geometry("prototype")
     d = math.radians(0.05)
     spec = make_spec(d, d, 5e-6, 3e-6, 4e-6, d)
@@ -104,6 +203,8 @@ def main() -> None:
     print(f"ratios: DPP path {t_naive / (t_dpp / m):.1f}x faster than naive; closed form "
           f"{t_naive * n / t_cf:,.0f}x faster than naive, {(t_dpp / m * n) / t_cf:,.0f}x faster than DPP")
 
+    if args.only == "cvxpy":
+        return
     em_a = bm.closed_loop[0]
     ns = args.mc_samples
     chunk = 250_000
