@@ -111,19 +111,16 @@ def test_compiled_equals_pinocchio(cm, seed: int) -> None:
         np.testing.assert_allclose(bm.serial[k], em.serial, rtol=0, atol=1e-12)
 
 
-def test_auto_method_threshold_and_large_batches_agree() -> None:
-    """"auto" switches to the compiled kernel at COMPILED_MIN poses; the threaded kernel (>= PARALLEL_MIN)
-    gives the serial kernel's numbers."""
+def test_auto_method_threshold() -> None:
+    """"auto" switches to the compiled kernel at COMPILED_MIN poses, with the numpy path's numbers."""
     from upu_mb.clearance import model
 
     pos, rot = _poses(11, model.COMPILED_MIN + 1)
     auto = batch_linear_map(GEOM, pos, FULL, rot)
     ref = batch_linear_map(GEOM, pos, FULL, rot, method="numpy")
-    np.testing.assert_allclose(auto.closed_loop, ref.closed_loop, rtol=0, atol=1e-12 * np.abs(ref.closed_loop).max())
-    big = np.repeat(pos, model.PARALLEL_MIN // len(pos) + 1, axis=0)[: model.PARALLEL_MIN]
-    par = batch_linear_map(GEOM, big, torsion_spec := make_spec(torsion_backlash=D), method="compiled")
-    one = batch_linear_map(GEOM, big[:300], torsion_spec, method="compiled")
-    np.testing.assert_array_equal(par.closed_loop[:300], one.closed_loop)
+    comp = batch_linear_map(GEOM, pos, FULL, rot, method="compiled")
+    np.testing.assert_array_equal(auto.closed_loop, comp.closed_loop)
+    _close_per_pose(auto.closed_loop, ref.closed_loop, 1e-12)
 
 
 def test_singular_poses_give_nan_maps_in_both_paths() -> None:

@@ -493,16 +493,4 @@ def _worst_range(i0: int, i1: int, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r
                 serial_sum[o, r] += round_size[q] * math.sqrt(sq_s[q, r])
 
 
-@numba.njit(parallel=True, cache=True, nogil=True)
-def _map_parallel(starts: I64, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, cth2h: F64,
-                  sth2h: F64, l0: float, col_leg: I64, col_joint: I64, col_twist: I64, closed: F64, serial: F64,
-                  rcond: F64, axes: F64) -> None:  # pragma: no cover - compiled
-    """Chunks [starts[c], starts[c+1]) in parallel (each chunk its own scratch)."""
-    for c in numba.prange(starts.shape[0] - 1):
-        a = starts[c]
-        b = starts[c + 1]
-        _map_range(a, b, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, col_leg, col_joint, col_twist,
-                   closed[a:b], serial[a:b], rcond[a:b], axes[a:b])
-
-
 __all__ = ["RCOND_MIN"]

@@ -353,8 +353,6 @@ def _adjoints(rots: F64, orig: F64, centre: F64) -> F64:
 COMPILED_MIN = 64
 #: poses per chunk of the numpy path (bounds its (chunk, 3, 6, 6, 6) adjoint temporaries: ~5 KB/pose)
 NUMPY_CHUNK = 1024
-#: the compiled kernel runs threaded (numba prange over chunks) from this many poses up
-PARALLEL_MIN = 8192
 MapMethod = Literal["auto", "numpy", "compiled"]
 
 
@@ -479,15 +477,8 @@ def _compiled_map(geom: Geometry, pos: F64, rot: F64, spec: ClearanceSpec, close
                   axes: F64) -> None:
     from upu_mb.clearance import map_kernel as mk  # numba: imported only for batches
 
-    n = len(pos)
-    args = _kernel_args(geom, pos, rot, spec)
-    par: Any = mk._map_parallel  # numba dispatchers (their stubs cannot count the arguments)
-    ser: Any = mk._map_range
-    if n >= PARALLEL_MIN:
-        starts = np.linspace(0, n, 65).astype(np.int64)  # 64 chunks: the result does not depend on threads
-        par(starts, *args, closed, serial, rc, axes)
-    else:
-        ser(0, n, *args, closed, serial, rc, axes)
+    ser: Any = mk._map_range  # a numba dispatcher (its stub cannot count the arguments)
+    ser(0, len(pos), *_kernel_args(geom, pos, rot, spec), closed, serial, rc, axes)
 
 
 def _numpy_map(geom: Geometry, pos: F64, rot: F64, table: tuple[NDArray[np.int64], ...], closed: F64,
