@@ -2,10 +2,8 @@
 
 Random numbers: a counter-based SplitMix64 stream (Steele, Lea & Flood, OOPSLA 2014). Draw number
 ``c`` of a stream keyed by ``key`` is ``mix(key + (c + 1)·γ)`` — exactly SplitMix64's c-th output — so
-any sample can be generated independently of the others: results do not depend on the block size or
-the number of threads, and a second pass regenerates the very same samples (used for exact
-percentiles without storing them). Sample ``i``, state slot ``j``, attempt ``t`` uses draw
-``c = (i·slots + j)·64 + t``.
+any sample can be generated independently of the others. Sample ``i``, state slot ``j``, attempt ``t``
+uses draw ``c = (i·slots + j)·64 + t``.
 
 Per source (sizes folded into the columns of ``A``):
 
@@ -18,11 +16,30 @@ Per source (sizes folded into the columns of ``A``):
 
 Same distributions as :func:`upu_mb.clearance.bounds.sample_states`; float64 throughout.
 
+Blocked evaluation (:data:`BLOCK` samples at a time): the samples of a block are the SIMD lanes. For
+one state slot the SplitMix64 states of consecutive samples differ by a constant (``slots·64·γ``), a
+vector induction, so LLVM generates the draws of all lanes with vector 64-bit multiplies (AVX-512DQ
+``vpmullq``); disks and balls try two rejection attempts in the lanes and finish the few lanes
+rejected twice one by one. The block's states (M, BLOCK) then go through one matrix product with the
+map (four state coordinates per pass over the lanes).
+
+What is guaranteed (tested):
+
+* a sample depends only on ``(key, i)``: :func:`generate` gives bit-identical samples whatever the
+  block size, the thread count and how a run is split (``first``); :func:`generate_states` are the
+  states of those very samples (``generate = generate_states · Aᵀ`` to round-off: the two sum the
+  products in different orders);
+* :func:`monte_carlo`: maxima and percentiles (order statistics of those samples) are bit-identical
+  for any block size and thread count; the moments are sums over a fixed partition of the samples
+  (:data:`N_CHUNKS` chunks, per-lane partial sums within a chunk), so they do not depend on the
+  thread count, and change with the block size only by round-off.
+
 Statistics of ``|δx_k|`` and of the two norms (columns ``abs_0..R-1, ‖rot‖, ‖trans‖``) are
 accumulated in one pass (sums, sums of squares, maxima and a fine histogram on ``[0, bound]`` with an
-analytic ``bound``); a second pass collects only the samples in the histogram bins that hold the
-requested order statistics, so the percentiles are exactly numpy's ``"linear"`` percentiles of all
-samples, with memory independent of the sample count.
+analytic ``bound``); a second pass regenerates the same samples and collects only those in the
+histogram bins that hold the requested order statistics, so the percentiles are exactly numpy's
+``"linear"`` percentiles of all samples, with memory independent of the sample count (histograms per
+worker thread: integer counts, exact in any order).
 """
 
 from __future__ import annotations
@@ -47,14 +64,22 @@ M2 = np.uint64(0x94D049BB133111EB)
 MAX_ATTEMPTS = 64
 N_BINS = 1 << 14
 N_CHUNKS = 64  # fixed: the moment sums do not depend on the thread count
+BLOCK = 256  # samples per block (SIMD lanes); any 1..MAX_BLOCK gives the same samples
+MAX_BLOCK = 1 << 16
+
+
+@numba.njit(inline="always")
+def _mix(z: np.uint64) -> np.uint64:  # pragma: no cover - compiled
+    """SplitMix64's output function of the state ``z``."""
+    z = (z ^ (z >> np.uint64(30))) * M1
+    z = (z ^ (z >> np.uint64(27))) * M2
+    return z ^ (z >> np.uint64(31))
 
 
 @numba.njit(inline="always")
 def _draw(key: np.uint64, c: np.uint64) -> np.uint64:  # pragma: no cover - compiled
-    z = key + (c + np.uint64(1)) * GAMMA
-    z = (z ^ (z >> np.uint64(30))) * M1
-    z = (z ^ (z >> np.uint64(27))) * M2
-    return z ^ (z >> np.uint64(31))
+    """Draw ``c`` of the stream ``key``: SplitMix64's output for the state ``key + (c + 1)·γ``."""
+    return _mix(key + (c + np.uint64(1)) * GAMMA)
 
 
 @numba.njit(inline="always")
@@ -64,15 +89,15 @@ def _u53(z: np.uint64) -> float:  # pragma: no cover - compiled
 
 @numba.njit(inline="always")
 def _sym32(z: np.uint64) -> float:  # pragma: no cover - compiled
-    """32 bits -> cell centre in (-1, 1)."""
+    """Low 32 bits -> cell centre in (-1, 1)."""
     return (float(np.int64(z & np.uint64(0xFFFFFFFF))) + 0.5) * (2.0 / 4294967296.0) - 1.0
 
 
-@numba.njit(inline="always")
-def _round(key: np.uint64, c0: np.uint64, c1: np.uint64, ball: bool,
-           boundary: bool) -> tuple[float, float, float]:  # pragma: no cover - compiled
-    """A point uniform in the unit disk / ball (or on its boundary) by rejection from the square / cube."""
-    for t in range(MAX_ATTEMPTS):
+@numba.njit(cache=True, nogil=True)
+def _round(key: np.uint64, c0: np.uint64, c1: np.uint64, ball: bool, boundary: bool,
+           t0: int) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """Rejection attempts ``t0 .. MAX_ATTEMPTS - 1`` of a point in the unit disk / ball (or on its boundary)."""
+    for t in range(t0, MAX_ATTEMPTS):
         z = _draw(key, c0 + np.uint64(t))
         a0 = _sym32(z >> np.uint64(32))
         a1 = _sym32(z)
@@ -89,162 +114,285 @@ def _round(key: np.uint64, c0: np.uint64, c1: np.uint64, ball: bool,
 
 
 @numba.njit(cache=True, nogil=True)
-def _sample(i: int, key: np.uint64, at: F64, box: I64, disk: I64, ball: I64, slots: int,
-            boundary: bool, x: F64) -> None:  # pragma: no cover - compiled
-    """Platform error of sample ``i`` into ``x`` (R,); ``at`` is (M, R) = (A · diag(sizes))ᵀ.
+def _states(key: np.uint64, box: I64, disk: I64, ball: I64, slots: int, boundary: bool, i0: int, nb: int,
+            st: F64, rej: NDArray[np.bool_]) -> None:  # pragma: no cover - compiled
+    """Unit-set states of samples ``i0 .. i0 + nb - 1`` into ``st[:, :nb]`` (M, BLOCK); ``rej`` scratch.
 
-    ``box``: state columns of the interval/box coordinates; ``disk`` / ``ball``: first column of each
-    disk / ball source. The RNG slot of a coordinate is its state column. Six rows (a platform error)
-    accumulate in registers.
+    The samples of the block are the SIMD lanes: for one state slot, the SplitMix64 state of sample
+    ``i0 + k`` is ``h0 + k·(step·γ)`` (``step`` = counter stride between samples), a vector induction.
+    Disks and balls: attempts 0 and 1 of the rejection in the lanes, the few lanes rejected twice
+    (4.6 % for a disk, 23 % for a ball) go on one by one. Bit for bit the stream of the module docstring.
     """
-    n_rows = x.shape[0]
-    base = np.uint64(i) * np.uint64(slots)
     ma = np.uint64(MAX_ATTEMPTS)
-    if n_rows == 6:
-        x0 = x1 = x2 = x3 = x4 = x5 = 0.0
-        for q in range(box.shape[0]):
-            c = box[q]
-            z = _draw(key, (base + np.uint64(c)) * ma)
-            if boundary:
-                v = 1.0 if (z >> np.uint64(63)) == np.uint64(0) else -1.0
-            else:
-                v = 2.0 * _u53(z) - 1.0
-            x0 += at[c, 0] * v
-            x1 += at[c, 1] * v
-            x2 += at[c, 2] * v
-            x3 += at[c, 3] * v
-            x4 += at[c, 4] * v
-            x5 += at[c, 5] * v
-        for q in range(disk.shape[0]):
-            c = disk[q]
-            v0, v1, _ = _round(key, (base + np.uint64(c)) * ma, np.uint64(0), False, boundary)
-            x0 += at[c, 0] * v0 + at[c + 1, 0] * v1
-            x1 += at[c, 1] * v0 + at[c + 1, 1] * v1
-            x2 += at[c, 2] * v0 + at[c + 1, 2] * v1
-            x3 += at[c, 3] * v0 + at[c + 1, 3] * v1
-            x4 += at[c, 4] * v0 + at[c + 1, 4] * v1
-            x5 += at[c, 5] * v0 + at[c + 1, 5] * v1
-        for q in range(ball.shape[0]):
-            c = ball[q]
-            v0, v1, v2 = _round(key, (base + np.uint64(c)) * ma, (base + np.uint64(c + 1)) * ma, True, boundary)
-            x0 += at[c, 0] * v0 + at[c + 1, 0] * v1 + at[c + 2, 0] * v2
-            x1 += at[c, 1] * v0 + at[c + 1, 1] * v1 + at[c + 2, 1] * v2
-            x2 += at[c, 2] * v0 + at[c + 1, 2] * v1 + at[c + 2, 2] * v2
-            x3 += at[c, 3] * v0 + at[c + 1, 3] * v1 + at[c + 2, 3] * v2
-            x4 += at[c, 4] * v0 + at[c + 1, 4] * v1 + at[c + 2, 4] * v2
-            x5 += at[c, 5] * v0 + at[c + 1, 5] * v1 + at[c + 2, 5] * v2
-        x[0] = x0
-        x[1] = x1
-        x[2] = x2
-        x[3] = x3
-        x[4] = x4
-        x[5] = x5
-        return
-    for r in range(n_rows):
-        x[r] = 0.0
+    step = np.uint64(slots) * ma  # counter step from one sample to the next
+    sg = step * GAMMA  # SplitMix64 state step from one sample to the next
+    base = np.uint64(i0) * np.uint64(slots)
     for q in range(box.shape[0]):
-        c = box[q]
-        z = _draw(key, (base + np.uint64(c)) * ma)
+        col = box[q]
+        s0 = st[col]
+        h = key + ((base + np.uint64(col)) * ma + np.uint64(1)) * GAMMA
         if boundary:
-            v = 1.0 if (z >> np.uint64(63)) == np.uint64(0) else -1.0
+            for k in range(nb):
+                s0[k] = 1.0 - 2.0 * float(np.int64(_mix(h) >> np.uint64(63)))
+                h += sg
         else:
-            v = 2.0 * _u53(z) - 1.0
-        for r in range(n_rows):
-            x[r] += at[c, r] * v
+            for k in range(nb):
+                s0[k] = 2.0 * _u53(_mix(h)) - 1.0
+                h += sg
     for q in range(disk.shape[0]):
-        c = disk[q]
-        v0, v1, _ = _round(key, (base + np.uint64(c)) * ma, np.uint64(0), False, boundary)
-        for r in range(n_rows):
-            x[r] += at[c, r] * v0 + at[c + 1, r] * v1
+        col = disk[q]
+        s0 = st[col]
+        s1 = st[col + 1]
+        c0 = (base + np.uint64(col)) * ma
+        h = key + (c0 + np.uint64(1)) * GAMMA
+        for k in range(nb):  # attempts 0 and 1 in the lanes
+            z = _mix(h)
+            p0 = _sym32(z >> np.uint64(32))
+            p1 = _sym32(z)
+            z = _mix(h + GAMMA)
+            t0 = _sym32(z >> np.uint64(32))
+            t1 = _sym32(z)
+            ok = p0 * p0 + p1 * p1 <= 1.0
+            p0 = p0 if ok else t0
+            p1 = p1 if ok else t1
+            rej[k] = p0 * p0 + p1 * p1 > 1.0
+            s0[k] = p0
+            s1[k] = p1
+            h += sg
+        if boundary:
+            for k in range(nb):
+                inv = 1.0 / math.sqrt(s0[k] * s0[k] + s1[k] * s1[k])
+                s0[k] *= inv
+                s1[k] *= inv
+        for k in range(nb):  # the lanes rejected twice go on, one by one
+            if rej[k]:
+                s0[k], s1[k], _ = _round(key, c0 + np.uint64(k) * step, np.uint64(0), False, boundary, 2)
     for q in range(ball.shape[0]):
-        c = ball[q]
-        v0, v1, v2 = _round(key, (base + np.uint64(c)) * ma, (base + np.uint64(c + 1)) * ma, True, boundary)
-        for r in range(n_rows):
-            x[r] += at[c, r] * v0 + at[c + 1, r] * v1 + at[c + 2, r] * v2
-
-
-@numba.njit(parallel=True, cache=True, nogil=True)
-def _generate(key: np.uint64, at: F64, box: I64, disk: I64, ball: I64, slots: int, boundary: bool,
-              first: int, out: F64) -> None:  # pragma: no cover - compiled
-    n = out.shape[0]
-    n_chunks = min(N_CHUNKS, n)
-    for ch in numba.prange(n_chunks):
-        a = ch * n // n_chunks
-        b = (ch + 1) * n // n_chunks
-        for i in range(a, b):
-            _sample(first + i, key, at, box, disk, ball, slots, boundary, out[i])
+        col = ball[q]
+        s0 = st[col]
+        s1 = st[col + 1]
+        s2 = st[col + 2]
+        c0 = (base + np.uint64(col)) * ma
+        c1 = (base + np.uint64(col + 1)) * ma
+        h = key + (c0 + np.uint64(1)) * GAMMA
+        g = key + (c1 + np.uint64(1)) * GAMMA
+        for k in range(nb):  # attempts 0 and 1 in the lanes
+            z = _mix(h)
+            p0 = _sym32(z >> np.uint64(32))
+            p1 = _sym32(z)
+            p2 = _sym32(_mix(g) >> np.uint64(32))
+            z = _mix(h + GAMMA)
+            t0 = _sym32(z >> np.uint64(32))
+            t1 = _sym32(z)
+            t2 = _sym32(_mix(g + GAMMA) >> np.uint64(32))
+            ok = p0 * p0 + p1 * p1 + p2 * p2 <= 1.0
+            p0 = p0 if ok else t0
+            p1 = p1 if ok else t1
+            p2 = p2 if ok else t2
+            rej[k] = p0 * p0 + p1 * p1 + p2 * p2 > 1.0
+            s0[k] = p0
+            s1[k] = p1
+            s2[k] = p2
+            h += sg
+            g += sg
+        if boundary:
+            for k in range(nb):
+                inv = 1.0 / math.sqrt(s0[k] * s0[k] + s1[k] * s1[k] + s2[k] * s2[k])
+                s0[k] *= inv
+                s1[k] *= inv
+                s2[k] *= inv
+        for k in range(nb):
+            if rej[k]:
+                s0[k], s1[k], s2[k] = _round(key, c0 + np.uint64(k) * step, c1 + np.uint64(k) * step, True,
+                                             boundary, 2)
 
 
 @numba.njit(cache=True, nogil=True)
-def _derived(x: F64, rot0: int, trans0: int, v: F64) -> None:  # pragma: no cover - compiled
-    """|x_k| for every row, then ‖x[rot0:rot0+3]‖ and ‖x[trans0:trans0+3]‖ (negative index: absent)."""
-    n_rows = x.shape[0]
+def _map(at: F64, st: F64, nb: int, x: F64) -> None:  # pragma: no cover - compiled
+    """``x[:, :nb] = atᵀ st[:, :nb]``: (R, BLOCK) from the map ``at`` (M, R) and the states (M, BLOCK).
+
+    Four state coordinates per pass over the lanes; each sample's sum runs over the coordinates in
+    state order, ``x_r = (((… + a_0 s_0 + a_1 s_1) + a_2 s_2) + a_3 s_3) …`` — the same operations
+    whatever the block, so a sample's value does not depend on the block it falls in.
+    """
+    n_state, n_rows = at.shape
+    n4 = n_state - n_state % 4
     for r in range(n_rows):
-        v[r] = abs(x[r])
-    if rot0 >= 0:
-        v[n_rows] = math.sqrt(x[rot0] ** 2 + x[rot0 + 1] ** 2 + x[rot0 + 2] ** 2)
-    if trans0 >= 0:
-        v[n_rows + 1] = math.sqrt(x[trans0] ** 2 + x[trans0 + 1] ** 2 + x[trans0 + 2] ** 2)
+        xr = x[r]
+        for k in range(nb):
+            xr[k] = 0.0
+        for c in range(0, n4, 4):
+            a0 = at[c, r]
+            a1 = at[c + 1, r]
+            a2 = at[c + 2, r]
+            a3 = at[c + 3, r]
+            s0 = st[c]
+            s1 = st[c + 1]
+            s2 = st[c + 2]
+            s3 = st[c + 3]
+            for k in range(nb):
+                xr[k] += ((a0 * s0[k] + a1 * s1[k]) + a2 * s2[k]) + a3 * s3[k]
+        for c in range(n4, n_state):
+            a0 = at[c, r]
+            s0 = st[c]
+            for k in range(nb):
+                xr[k] += a0 * s0[k]
+
+
+@numba.njit(parallel=True, cache=True, nogil=True)
+def _generate(key: np.uint64, at: F64, box: I64, disk: I64, ball: I64, sizes: F64, boundary: bool,
+              first: int, states: bool, block: int, out: F64) -> None:  # pragma: no cover - compiled
+    """Samples ``first .. first + n - 1`` into ``out``: errors ``A s`` (n, R), or the states (n, M) [SI]."""
+    n = out.shape[0]
+    slots = sizes.shape[0]
+    n_rows = at.shape[1]
+    n_blocks = (n + block - 1) // block
+    n_chunks = min(N_CHUNKS, n_blocks)
+    for ch in numba.prange(n_chunks):
+        st = np.empty((slots, block))
+        x = np.empty((n_rows, block))
+        rej = np.empty(block, dtype=np.bool_)
+        for b in range(ch * n_blocks // n_chunks, (ch + 1) * n_blocks // n_chunks):
+            i = b * block
+            nb = min(block, n - i)
+            _states(key, box, disk, ball, slots, boundary, first + i, nb, st, rej)
+            if states:
+                for k in range(nb):
+                    for c in range(slots):
+                        out[i + k, c] = st[c, k] * sizes[c]
+            else:
+                _map(at, st, nb, x)
+                for k in range(nb):
+                    for r in range(n_rows):
+                        out[i + k, r] = x[r, k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _derive(x: F64, nb: int, rot0: int, trans0: int, inv_width: F64, d: F64,
+            bins: I64) -> None:  # pragma: no cover - compiled
+    """Derived columns ``d[:, :nb]`` (C, block) and their histogram bins ``bins[:, :nb]``.
+
+    Columns: |x_r| for every row, then ‖x[rot0:rot0+3]‖ and ‖x[trans0:trans0+3]‖ (a negative index:
+    absent). Bin ``floor(d·inv_width)``, the values at or beyond the last bin in the last bin.
+    """
+    n_rows = x.shape[0]
+    n_bins = N_BINS
+    top = float(N_BINS)
+    for r in range(n_rows):
+        xr = x[r]
+        dr = d[r]
+        for k in range(nb):
+            dr[k] = abs(xr[k])
+    j = n_rows
+    for r0 in (rot0, trans0):
+        if r0 >= 0:
+            xa = x[r0]
+            xb = x[r0 + 1]
+            xc = x[r0 + 2]
+            dj = d[j]
+            for k in range(nb):
+                dj[k] = math.sqrt(xa[k] * xa[k] + xb[k] * xb[k] + xc[k] * xc[k])
+            j += 1
+    for c in range(j):
+        w = inv_width[c]
+        dc = d[c]
+        bc = bins[c]
+        for k in range(nb):
+            t = dc[k] * w
+            bc[k] = n_bins - 1 if t >= top else int(t)
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
 def _pass_stats(key: np.uint64, at: F64, box: I64, disk: I64, ball: I64, slots: int, boundary: bool,
-                n: int, rot0: int, trans0: int, inv_width: F64, s1: F64, s2: F64, mx: F64,
+                n: int, rot0: int, trans0: int, inv_width: F64, block: int, s1: F64, s2: F64, mx: F64,
                 hist: I64) -> None:  # pragma: no cover - compiled
+    """Per chunk ``ch``: sums ``s1``, ``s2`` (chunks, R) and maxima ``mx`` (chunks, C); per worker
+    ``w`` (chunks ``w, w + W, …``): histograms ``hist`` (W, C, N_BINS)."""
     n_chunks = s1.shape[0]
+    n_workers = hist.shape[0]
     n_rows = at.shape[1]
     n_cols = inv_width.shape[0]
-    n_bins = hist.shape[2]
-    for ch in numba.prange(n_chunks):
-        x = np.empty(n_rows)
-        v = np.zeros(n_rows + 2)
-        a = ch * n // n_chunks
-        b = (ch + 1) * n // n_chunks
-        for i in range(a, b):
-            _sample(i, key, at, box, disk, ball, slots, boundary, x)
+    for w in numba.prange(n_workers):
+        st = np.empty((slots, block))
+        x = np.empty((n_rows, block))
+        d = np.empty((n_cols, block))
+        bins = np.empty((n_cols, block), dtype=np.int64)
+        rej = np.empty(block, dtype=np.bool_)
+        l1 = np.empty((n_rows, block))
+        l2 = np.empty((n_rows, block))
+        lm = np.empty((n_cols, block))
+        hw = hist[w]
+        for ch in range(w, n_chunks, n_workers):
+            l1[:] = 0.0
+            l2[:] = 0.0
+            lm[:] = 0.0
+            a = ch * n // n_chunks
+            e = (ch + 1) * n // n_chunks
+            for i in range(a, e, block):
+                nb = min(block, e - i)
+                _states(key, box, disk, ball, slots, boundary, i, nb, st, rej)
+                _map(at, st, nb, x)
+                for r in range(n_rows):
+                    xr = x[r]
+                    l1r = l1[r]
+                    l2r = l2[r]
+                    for k in range(nb):
+                        l1r[k] += xr[k]
+                        l2r[k] += xr[k] * xr[k]
+                _derive(x, nb, rot0, trans0, inv_width, d, bins)
+                for c in range(n_cols):
+                    dc = d[c]
+                    lmc = lm[c]
+                    for k in range(nb):
+                        lmc[k] = max(lmc[k], dc[k])
+                    hc = hw[c]
+                    bc = bins[c]
+                    for k in range(nb):
+                        hc[bc[k]] += 1
             for r in range(n_rows):
-                s1[ch, r] += x[r]
-                s2[ch, r] += x[r] * x[r]
-            _derived(x, rot0, trans0, v)
-            for j in range(n_cols):
-                val = v[j]
-                if val > mx[ch, j]:
-                    mx[ch, j] = val
-                bi = int(val * inv_width[j])
-                if bi >= n_bins:
-                    bi = n_bins - 1
-                hist[ch, j, bi] += 1
+                s1[ch, r] = l1[r].sum()
+                s2[ch, r] = l2[r].sum()
+            for c in range(n_cols):
+                mx[ch, c] = lm[c].max()
 
 
 @numba.njit(parallel=True, cache=True, nogil=True)
 def _pass_collect(key: np.uint64, at: F64, box: I64, disk: I64, ball: I64, slots: int, boundary: bool,
-                  n: int, rot0: int, trans0: int, inv_width: F64, want: I64, offsets: I64,
-                  out: F64) -> None:  # pragma: no cover - compiled
-    """Write the values of column j that fall in a wanted bin (``want[j, bin]`` = 1) to ``out``.
+                  n: int, rot0: int, trans0: int, inv_width: F64, block: int, n_chunks: int, want: I64,
+                  offsets: I64, out: F64) -> None:  # pragma: no cover - compiled
+    """Write the values of column c that fall in a wanted bin (``want[c, bin]`` = 1) to ``out``.
 
-    ``offsets[ch, j]`` is where chunk ch starts writing column j's values (precomputed from the
-    histograms of :func:`_pass_stats`, so chunks never collide).
+    Same samples, chunks and workers as :func:`_pass_stats`; ``offsets[w, c]`` is where worker w starts
+    writing column c's values (from its histograms, so workers never collide).
     """
-    n_chunks = offsets.shape[0]
+    n_workers = offsets.shape[0]
     n_rows = at.shape[1]
     n_cols = inv_width.shape[0]
-    n_bins = want.shape[1]
-    for ch in numba.prange(n_chunks):
-        x = np.empty(n_rows)
-        v = np.zeros(n_rows + 2)
-        pos = offsets[ch].copy()
-        a = ch * n // n_chunks
-        b = (ch + 1) * n // n_chunks
-        for i in range(a, b):
-            _sample(i, key, at, box, disk, ball, slots, boundary, x)
-            _derived(x, rot0, trans0, v)
-            for j in range(n_cols):
-                bi = int(v[j] * inv_width[j])
-                if bi >= n_bins:
-                    bi = n_bins - 1
-                if want[j, bi]:
-                    out[pos[j]] = v[j]
-                    pos[j] += 1
+    for w in numba.prange(n_workers):
+        st = np.empty((slots, block))
+        x = np.empty((n_rows, block))
+        d = np.empty((n_cols, block))
+        bins = np.empty((n_cols, block), dtype=np.int64)
+        rej = np.empty(block, dtype=np.bool_)
+        pos = offsets[w].copy()
+        for ch in range(w, n_chunks, n_workers):
+            a = ch * n // n_chunks
+            e = (ch + 1) * n // n_chunks
+            for i in range(a, e, block):
+                nb = min(block, e - i)
+                _states(key, box, disk, ball, slots, boundary, i, nb, st, rej)
+                _map(at, st, nb, x)
+                _derive(x, nb, rot0, trans0, inv_width, d, bins)
+                for c in range(n_cols):
+                    wc = want[c]
+                    dc = d[c]
+                    bc = bins[c]
+                    p = pos[c]
+                    for k in range(nb):
+                        if wc[bc[k]]:
+                            out[p] = dc[k]
+                            p += 1
+                    pos[c] = p
 
 
 @dataclass(frozen=True)
@@ -255,6 +403,7 @@ class Sampler:
         at: (M, R) transposed map with the source sizes folded in.
         box: state columns of the interval/box coordinates; disk, ball: first state column of each
             disk / ball source.
+        sizes: (M,) size of the source of each state coordinate [rad | m].
         slots: state coordinates per sample (M).
     """
 
@@ -262,22 +411,23 @@ class Sampler:
     box: I64
     disk: I64
     ball: I64
+    sizes: F64
     slots: int
 
     @classmethod
     def build(cls, mat: F64, spec: ClearanceSpec) -> Sampler:
-        """From a map ``mat`` (R, M) (``δx = mat · s``) and the spec of ``s``."""
+        """From a map ``mat`` (R, M) (``δx = mat · s``; R may be 0 to draw states only) and the spec of ``s``."""
         a = np.asarray(mat, dtype=float)
         if a.ndim != 2 or a.shape[1] != spec.n_vars or not np.all(np.isfinite(a)):
             raise InputError(f"map must be a finite (R, {spec.n_vars}) array, got shape {np.shape(mat)}")
-        sizes = np.concatenate([[s.size] * s.dim for s in spec.sources])
+        sizes = np.concatenate([[s.size] * s.dim for s in spec.sources]).astype(float)
         off = spec.offsets
         box = [c for k, s in enumerate(spec.sources) if s.shape in ("interval", "box")
                for c in range(off[k], off[k + 1])]
         disk = [off[k] for k, s in enumerate(spec.sources) if s.shape == "disk"]
         ball = [off[k] for k, s in enumerate(spec.sources) if s.shape == "ball"]
         return cls(np.ascontiguousarray((a * sizes).T), np.array(box, dtype=np.int64),
-                   np.array(disk, dtype=np.int64), np.array(ball, dtype=np.int64), spec.n_vars)
+                   np.array(disk, dtype=np.int64), np.array(ball, dtype=np.int64), sizes, spec.n_vars)
 
 
 def key_from_seed(seed: int | None) -> np.uint64:
@@ -287,18 +437,49 @@ def key_from_seed(seed: int | None) -> np.uint64:
     return np.uint64(np.random.SeedSequence(seed).generate_state(1, dtype=np.uint64)[0])
 
 
-def generate(sampler: Sampler, n: int, key: np.uint64, boundary: bool, first: int = 0) -> F64:
-    """Samples ``first .. first + n - 1`` of the stream ``key``: platform errors (n, R)."""
-    out = np.empty((n, sampler.at.shape[1]))
+def _check_count(n: object, what: str = "sample count") -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise InputError(f"{what} must be an integer >= 0, got {n!r}")
+    return int(n)
+
+
+def _check_block(block: object) -> int:
+    if isinstance(block, bool) or not isinstance(block, (int, np.integer)) or not 1 <= block <= MAX_BLOCK:
+        raise InputError(f"block must be an integer within 1..{MAX_BLOCK}, got {block!r}")
+    return int(block)
+
+
+def _run(sampler: Sampler, n: int, key: np.uint64, boundary: bool, first: int, block: int, states: bool) -> F64:
+    n = _check_count(n)
+    first = _check_count(first, "first sample index")
+    block = _check_block(block)
+    if (first + n) * sampler.slots * MAX_ATTEMPTS >= 2**64:
+        raise InputError(f"samples {first}..{first + n - 1} run past the 2^64 draws of one stream")
+    out = np.empty((n, sampler.slots if states else sampler.at.shape[1]))
     if n:
-        _generate(key, sampler.at, sampler.box, sampler.disk, sampler.ball, sampler.slots, bool(boundary),
-                  int(first), out)
+        _generate(np.uint64(key), sampler.at, sampler.box, sampler.disk, sampler.ball, sampler.sizes,
+                  bool(boundary), first, states, block, out)
     return out
+
+
+def generate(sampler: Sampler, n: int, key: np.uint64, boundary: bool, first: int = 0,
+             block: int = BLOCK) -> F64:
+    """Samples ``first .. first + n - 1`` of the stream ``key``: platform errors (n, R) (``A s``, SI).
+
+    ``block`` only sets how many samples share the SIMD lanes: the samples are the same for any block.
+    """
+    return _run(sampler, n, key, boundary, first, block, False)
+
+
+def generate_states(sampler: Sampler, n: int, key: np.uint64, boundary: bool, first: int = 0,
+                    block: int = BLOCK) -> F64:
+    """The clearance states (n, M) [rad | m] of the samples :func:`generate` maps (same key, same indices)."""
+    return _run(sampler, n, key, boundary, first, block, True)
 
 
 @dataclass(frozen=True)
 class Moments:
-    """One-pass Monte Carlo statistics of ``n`` samples.
+    """Monte Carlo statistics of ``n`` samples.
 
     ``mean``, ``std``: (R,) per row of δx; ``max``: (C,) of the derived columns (|δx_k|, then the
     norms); ``percentiles``: {p: (C,)} exact (numpy "linear") percentiles of the derived columns.
@@ -312,49 +493,58 @@ class Moments:
 
 
 def monte_carlo(sampler: Sampler, n: int, key: np.uint64, boundary: bool, bounds: F64,
-                percentiles: tuple[float, ...], rot0: int = -1, trans0: int = -1) -> Moments:
+                percentiles: tuple[float, ...], rot0: int = -1, trans0: int = -1,
+                block: int = BLOCK) -> Moments:
     """Moments, maxima and exact percentiles of ``|δx_k|`` and the norms over ``n`` samples.
 
     Args:
         sampler: the prepared map.
-        n: sample count (>= 2).
+        n: sample count (>= 1).
         key: stream key (:func:`key_from_seed`).
         boundary: boundary contact (True) or uniform in the sets (False).
         bounds: (C,) upper bounds of the derived columns (C = R + number of norms); the histogram
             spans [0, bound] (values above it, from round-off, go to the last bin and are still exact).
         percentiles: in [0, 100].
         rot0, trans0: first row of the rotation / translation triple (-1: no such norm).
+        block: samples per block (SIMD lanes); see the module docstring for what depends on it.
 
-    Memory: O(N_CHUNKS · C · N_BINS) integers plus the samples of the few bins that hold the
-    requested ranks, independent of ``n`` for smooth distributions.
+    Memory: O(threads · C · N_BINS) integers plus the samples of the few bins that hold the
+    requested ranks (about ``n · C · len(percentiles) · 2 / N_BINS`` values for smooth distributions).
     """
+    n = _check_count(n)
+    block = _check_block(block)
     n_rows = sampler.at.shape[1]
+    if n < 1 or n_rows < 1:
+        raise InputError(f"monte_carlo needs n >= 1 samples of a map with >= 1 row, got n = {n}, R = {n_rows}")
+    if n * sampler.slots * MAX_ATTEMPTS >= 2**64:
+        raise InputError(f"{n} samples run past the 2^64 draws of one stream")
+    for name, r0 in (("rot0", rot0), ("trans0", trans0)):
+        if isinstance(r0, bool) or not isinstance(r0, (int, np.integer)) or not -1 <= r0 <= n_rows - 3:
+            raise InputError(f"{name} must be -1 or a row index within 0..{n_rows - 3}, got {r0!r}")
     n_cols = n_rows + (rot0 >= 0) + (trans0 >= 0)
     b = np.asarray(bounds, dtype=float)
     if b.shape != (n_cols,) or not np.all(np.isfinite(b)):
         raise InputError(f"bounds must be {n_cols} finite numbers")
+    pcts = [float(p) for p in percentiles]
+    if not all(0.0 <= p <= 100.0 for p in pcts):
+        raise InputError(f"percentiles must be within 0..100, got {percentiles!r}")
     width = np.maximum(b, 1e-300) * (1.0 + 1e-9) / N_BINS
-    inv_width = np.zeros(n_rows + 2)
-    inv_width[:n_cols] = 1.0 / width
+    iw = np.ascontiguousarray(1.0 / width)
     chunks = N_CHUNKS if n >= N_CHUNKS else 1
+    workers = max(1, min(numba.get_num_threads(), chunks))
     s1 = np.zeros((chunks, n_rows))
     s2 = np.zeros((chunks, n_rows))
-    mx = np.zeros((chunks, n_rows + 2))
-    hist = np.zeros((chunks, n_rows + 2, N_BINS), dtype=np.int64)
-    # the kernel iterates over inv_width's length: use exactly n_cols columns
-    iw = np.ascontiguousarray(inv_width[:n_cols])
-    # derived index of the norms: rows first, then rot, then trans (the kernel writes rot at n_rows)
-    if rot0 < 0 <= trans0:
-        raise InputError("a translation norm needs a rotation norm in this layout (rot0 >= 0)")
-    args = (key, sampler.at, sampler.box, sampler.disk, sampler.ball, sampler.slots, bool(boundary), int(n),
-            int(rot0), int(trans0))
-    _pass_stats(*args, iw, s1, s2, mx, hist)
-    h = hist[:, :n_cols].sum(axis=0)  # (C, B)
+    mx = np.zeros((chunks, n_cols))
+    hist = np.zeros((workers, n_cols, N_BINS), dtype=np.int64)
+    args = (np.uint64(key), sampler.at, sampler.box, sampler.disk, sampler.ball, sampler.slots, bool(boundary),
+            int(n), int(rot0), int(trans0), iw, block)
+    _pass_stats(*args, s1, s2, mx, hist)
+    h = hist.sum(axis=0)  # (C, B)
     mean = s1.sum(0) / n
     std = np.sqrt(np.maximum(s2.sum(0) / n - mean**2, 0.0))
     # ranks needed by numpy's linear interpolation: floor(h) and floor(h) + 1
     ranks = {}
-    for p in percentiles:
+    for p in pcts:
         pos = (n - 1) * p / 100.0
         lo = math.floor(pos)
         ranks[p] = (lo, min(lo + 1, n - 1), pos - lo)
@@ -363,12 +553,12 @@ def monte_carlo(sampler: Sampler, n: int, key: np.uint64, boundary: bool, bounds
     for lo, hi, _ in ranks.values():
         for r in (lo, hi):
             want[np.arange(n_cols), [int(np.searchsorted(cum[j], r, side="right")) for j in range(n_cols)]] = 1
-    per_chunk = (hist[:, :n_cols] * want[None]).sum(axis=2)  # (chunks, C)
-    total = per_chunk.sum(0)
+    per_worker = (hist * want[None]).sum(axis=2)  # (W, C)
+    total = per_worker.sum(0)
     col_start = np.concatenate([[0], np.cumsum(total)[:-1]])
-    offsets = (col_start[None, :] + np.cumsum(per_chunk, axis=0) - per_chunk).astype(np.int64)
+    offsets = (col_start[None, :] + np.cumsum(per_worker, axis=0) - per_worker).astype(np.int64)
     out = np.empty(int(total.sum()))
-    _pass_collect(*args, iw, want, np.ascontiguousarray(offsets), out)
+    _pass_collect(*args, chunks, want, np.ascontiguousarray(offsets), out)
     pct: dict[float, F64] = {}
     sorted_cols = []
     for j in range(n_cols):  # the wanted bins are whole: sorted, they are consecutive ranks per bin
@@ -390,7 +580,8 @@ def monte_carlo(sampler: Sampler, n: int, key: np.uint64, boundary: bool, bounds
             v_hi = at_rank(hi)
             vals[j] = v_lo + frac * (v_hi - v_lo)
         pct[p] = vals
-    return Moments(n, mean, std, mx[:, :n_cols].max(axis=0), pct)
+    return Moments(n, mean, std, mx.max(axis=0), pct)
 
 
-__all__ = ["MAX_ATTEMPTS", "Moments", "Sampler", "generate", "key_from_seed", "monte_carlo"]
+__all__ = ["BLOCK", "MAX_ATTEMPTS", "Moments", "Sampler", "generate", "generate_states", "key_from_seed",
+           "monte_carlo"]
