@@ -93,7 +93,7 @@ def _sym32(z: np.uint64) -> float:  # pragma: no cover - compiled
     return (float(np.int64(z & np.uint64(0xFFFFFFFF))) + 0.5) * (2.0 / 4294967296.0) - 1.0
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(inline="always")
 def _round(key: np.uint64, c0: np.uint64, c1: np.uint64, ball: bool, boundary: bool,
            t0: int) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """Rejection attempts ``t0 .. MAX_ATTEMPTS - 1`` of a point in the unit disk / ball (or on its boundary)."""
