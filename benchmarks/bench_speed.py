@@ -6,7 +6,8 @@ same way (same repeats; best and median); first-call (compile / cache load) time
 
 Baselines (the best a competent user would write):
 * joint values: vectorised numpy ``closed_form.leg_joint_values`` (the same algebra, batched einsum);
-* Monte Carlo: vectorised numpy, blocked (``rng.random`` / normal directions, float64, ``s @ Aᵀ``);
+* Monte Carlo: vectorised numpy, blocked (one ``Generator.random(out=...)`` per block, polar disks with
+  numpy's SIMD sin/cos, float64, one ``states @ mapᵀ`` dgemm per block; :class:`NumpyMonteCarlo`);
 * single-pose solve: ``scipy.optimize.least_squares(method="lm")`` with the same analytic closure
   Jacobian, the same warm start and a tolerance giving the same residual (<= 1e-12).
 Asserts nothing about time.
@@ -92,30 +93,85 @@ def bench_kernels(repeat: int, quick: bool) -> None:
               f"{n / vb / 1e6:7.3f} / {n / vm / 1e6:7.3f}   ratio {vb / b:6.1f}x")
 
 
-def numpy_mc(a: np.ndarray, spec, n: int, rng: np.random.Generator, block: int = 250_000) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """Baseline Monte Carlo: blocked, vectorised numpy in float64; returns the last block's errors."""
-    off = spec.offsets
-    x = np.empty(0)
-    done = 0
-    while done < n:
-        m = min(block, n - done)
-        s = np.empty((m, spec.n_vars))
+class NumpyMonteCarlo:
+    """Baseline Monte Carlo: the best plain numpy a competent user would write (float64, single process).
+
+    Blocked (``block`` samples at a time, buffers allocated once), coordinate-major so that every slice
+    is contiguous; the state rows reordered (boxes, then the x and y of every disk, then the balls; the
+    map's columns permuted to match: the model is linear); one ``Generator.random(out=...)`` call fills
+    every uniform of the block; each set shape transformed in vectorised, in-place form (box ``2u - 1``
+    or a sign; disk by the polar method ``√u (cos 2πv, sin 2πv)`` — numpy's SIMD sin/cos, no rejection;
+    ball: normalised Gaussian direction times ``∛u``); then ONE matrix product per block,
+    ``map (R, M) @ states (M, B)`` (BLAS dgemm), into a preallocated output.
+    """
+
+    def __init__(self, a: np.ndarray, spec, block: int = 32_768) -> None:  # type: ignore[no-untyped-def]
+        off = spec.offsets
+        cols: dict[str, list[int]] = {"box": [], "dx": [], "dy": [], "ball": []}
         for k, src in enumerate(spec.sources):
-            sl = slice(off[k], off[k + 1])
+            c = list(range(off[k], off[k + 1]))
             if src.shape in ("interval", "box"):
-                s[:, sl] = src.size * (2.0 * rng.random((m, src.dim)) - 1.0)
+                cols["box"] += c
+            elif src.shape == "disk":
+                cols["dx"].append(c[0])
+                cols["dy"].append(c[1])
             else:
-                d = rng.standard_normal((m, src.dim))
-                d /= np.linalg.norm(d, axis=1, keepdims=True)
-                s[:, sl] = src.size * rng.random((m, 1)) ** (1.0 / src.dim) * d
-        x = s @ a.T
-        done += m
-    return x
+                cols["ball"] += c
+        order = cols["box"] + cols["dx"] + cols["dy"] + cols["ball"]
+        sizes = np.concatenate([[s.size] * s.dim for s in spec.sources])
+        self.a = np.ascontiguousarray((a * sizes)[:, order])  # (R, M), sizes folded in
+        self.nb, self.nd, self.nball = len(cols["box"]), len(cols["dx"]), len(cols["ball"]) // 3
+        self.block = block
+        m = len(order)
+        self.u = np.empty((m, block))
+        self.s = np.empty((m, block))
+        self.t = np.empty((max(self.nd, 1), block))
+        self.g = np.empty((self.nball, 3, block))
+        self.x = np.empty((self.a.shape[0], block))
+
+    def run(self, n: int, rng: np.random.Generator, boundary: bool = False) -> np.ndarray:
+        """``n`` samples; returns the last block's platform errors (R, B)."""
+        nb, nd, nball = self.nb, self.nd, self.nball
+        done = 0
+        x = self.x
+        while done < n:
+            b = min(self.block, n - done)
+            u, s, x = self.u[:, :b], self.s[:, :b], self.x[:, :b]
+            rng.random(out=self.u) if b == self.block else u.__setitem__(slice(None), rng.random(u.shape))
+            if nb:
+                if boundary:
+                    np.subtract(u[:nb], 0.5, out=s[:nb])
+                    np.copysign(1.0, s[:nb], out=s[:nb])
+                else:
+                    np.multiply(u[:nb], 2.0, out=s[:nb])
+                    np.subtract(s[:nb], 1.0, out=s[:nb])
+            if nd:
+                ang = self.t[:nd, :b]
+                np.multiply(u[nb + nd:nb + 2 * nd], 2.0 * math.pi, out=ang)
+                np.cos(ang, out=s[nb:nb + nd])
+                np.sin(ang, out=s[nb + nd:nb + 2 * nd])
+                if not boundary:
+                    r = np.sqrt(u[nb:nb + nd], out=u[nb:nb + nd])
+                    s[nb:nb + nd] *= r
+                    s[nb + nd:nb + 2 * nd] *= r
+            if nball:
+                g = self.g[:, :, :b]
+                g[...] = rng.standard_normal(g.shape)
+                scale = 1.0 / np.sqrt((g * g).sum(axis=1))
+                if not boundary:
+                    scale *= np.cbrt(u[nb + 2 * nd:nb + 2 * nd + nball])
+                g *= scale[:, None, :]
+                s[nb + 2 * nd:] = g.reshape(3 * nball, b)
+            np.matmul(self.a, s, out=x)
+            done += b
+        return x
 
 
 def bench_monte_carlo(repeat: int, quick: bool) -> None:
+    import numba
+
     from upu_mb.clearance import montecarlo as mc
-    from upu_mb.clearance.bounds import statistical
+    from upu_mb.clearance.bounds import statistical, variances
     from upu_mb.clearance.model import error_model_closed_form, make_spec
     from upu_mb.geometry import load_geometry
 
@@ -124,21 +180,51 @@ def bench_monte_carlo(repeat: int, quick: bool) -> None:
     spec = make_spec(torsion_backlash=d, u_joint_play=d, hinge_axial=3e-6)  # 27 sources, 39 coordinates
     em = error_model_closed_form(g, g.home_position + np.array([0.01, 0.02, 0.03]), spec)
     n = 1_000_000 if quick else 4_000_000
+    m = spec.n_vars
     smp = mc.Sampler.build(em.closed_loop, spec)
     key = mc.key_from_seed(0)
+    base = NumpyMonteCarlo(em.closed_loop, spec)
+    rng = np.random.default_rng(0)
     mc.generate(smp, 100, key, False)
     statistical(em, 100, 0)
-    print(f"\n== Monte Carlo of the linearised model, {len(spec.sources)} sources / {spec.n_vars} coordinates, "
-          f"{n:,} samples (M samples/s: best / median) ==")
-    b, m = timed(lambda: mc.generate(smp, n, key, False), repeat)
-    rng = np.random.default_rng(0)
-    vb, vm = timed(lambda: numpy_mc(em.closed_loop, spec, n, rng), repeat)
-    sb, sm = timed(lambda: statistical(em, n, 0), repeat)
-    print(f"compiled sampler (errors only): {n / b / 1e6:7.2f} / {n / m / 1e6:7.2f}")
-    print(f"statistical() (2 passes: moments + histograms, exact percentiles): {n / sb / 1e6:7.2f} / "
-          f"{n / sm / 1e6:7.2f}")
-    print(f"vectorised numpy baseline (errors only): {n / vb / 1e6:7.2f} / {n / vm / 1e6:7.2f}   "
-          f"ratio sampler / numpy {vb / b:5.1f}x (best)")
+    base.run(100, rng)
+    # the baseline samples the same distributions: its standard deviations against the exact ones
+    exact = np.sqrt(np.diag((em.closed_loop * variances(spec, "uniform")) @ em.closed_loop.T))
+    xb = base.run(base.block, rng)
+    xo = mc.generate(smp, base.block, key, False)
+    print(f"\n== Monte Carlo of the linearised model, {len(spec.sources)} sources / {m} coordinates "
+          f"({len(smp.box)} interval, {len(smp.disk)} disk), {n:,} samples (M samples/s: best / median) ==")
+    print(f"check on {base.block:,} samples: max |std/exact - 1| numpy {np.abs(xb.std(1) / exact - 1).max():.3f}, "
+          f"compiled {np.abs(xo.std(0) / exact - 1).max():.3f} (sampling error ~{2 / math.sqrt(base.block):.3f})")
+    threads = numba.get_num_threads()
+    res: dict[str, list[tuple[float, float]]] = {"ours": [], "ours1": [], "numpy": [], "stat": []}
+    for _ in range(repeat):  # interleaved: every repeat runs each contender once, under the same load
+        for name, fn in (("ours", lambda: mc.generate(smp, n, key, False)), ("numpy", lambda: base.run(n, rng)),
+                         ("stat", lambda: statistical(em, n, 0))):
+            w, c = time.perf_counter(), time.process_time()
+            fn()
+            res[name].append((time.perf_counter() - w, time.process_time() - c))
+        numba.set_num_threads(1)
+        try:
+            w, c = time.perf_counter(), time.process_time()
+            mc.generate(smp, n, key, False)
+            res["ours1"].append((time.perf_counter() - w, time.process_time() - c))
+        finally:
+            numba.set_num_threads(threads)
+
+    def rate(name: str) -> tuple[float, float, float]:
+        walls = [t[0] for t in res[name]]
+        cpu = min(t[1] for t in res[name])
+        return n / min(walls) / 1e6, n / float(np.median(walls)) / 1e6, cpu / n / m * 1e9
+
+    for label, name in ((f"compiled sampler, errors only ({threads} threads)", "ours"),
+                        ("compiled sampler, errors only (1 thread)", "ours1"),
+                        ("vectorised numpy baseline, errors only", "numpy"),
+                        ("statistical() (2 passes, exact percentiles, bounded memory)", "stat")):
+        b, md, ns = rate(name)
+        print(f"{label:62s}: {b:7.2f} / {md:7.2f}   ({ns:5.2f} ns CPU per state coordinate)")
+    print(f"ratio compiled / numpy (best): {rate('ours')[0] / rate('numpy')[0]:5.1f}x, "
+          f"1 thread: {rate('ours1')[0] / rate('numpy')[0]:5.1f}x")
 
 
 def bench_single_solve(repeat: int) -> None:
