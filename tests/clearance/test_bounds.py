@@ -115,7 +115,7 @@ def test_monte_carlo_within_worst_case_and_rss_matches(geom):
     n = 20_000
     for dist in ("uniform", "boundary"):
         st = statistical(em, n, seed=3, distribution=dist)
-        assert np.all(st.mc_max[:6] <= w * (1 + 1e-6))  # float32 sampling
+        assert np.all(st.mc_max[:6] <= w * (1 + 1e-12))  # float64 sampling: round-off only
         # sample variance: relative standard error sqrt((kurtosis - 1)/n) <= sqrt(2/n); allow 5 of them
         np.testing.assert_allclose(st.mc_std**2, st.std**2, rtol=5 * math.sqrt(2 / n))
         assert np.all(st.hoeffding_p99 >= st.mc_percentiles[99.0][:6])

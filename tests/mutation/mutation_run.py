@@ -46,6 +46,8 @@ CF = "upu_mb/kinematics/closed_form.py"
 SG = "upu_mb/properties/singularity.py"
 WS = "upu_mb/properties/workspace.py"
 TB = ("tests/clearance/test_bounds.py",)
+MC = "upu_mb/clearance/montecarlo.py"
+TMC = ("tests/clearance/test_montecarlo.py", "tests/clearance/test_bounds.py")
 TCL = ("tests/clearance/test_bounds.py", "tests/clearance/test_model.py", "tests/clearance/test_design.py")
 TS = ("tests/properties/test_stiffness.py",)
 
@@ -67,11 +69,9 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("var_ball_r2_over_4", B, 'v = s.size**2 / 5.0 if distribution == "uniform"',
            'v = s.size**2 / 4.0 if distribution == "uniform"', TCL),
     Mutant("hoeffding_alpha_one_sided", B, "math.log(2.0 / 0.01)", "math.log(1.0 / 0.01)", TB),
-    Mutant("chebyshev_k_3", B, "allv.max(axis=0).astype(float), 10.0 * std",
-           "allv.max(axis=0).astype(float), 3.0 * std", TB),
-    Mutant("disk_sample_radius_not_sqrt", B,
-           "r = np.sqrt(rng.random((n, ad.shape[1]), dtype=f32))", "r = rng.random((n, ad.shape[1]), dtype=f32)",
-           TB),
+    Mutant("chebyshev_k_3", B, "mom.max, 10.0 * std", "mom.max, 3.0 * std", TB),
+    Mutant("disk_sample_accept_half", MC, "ok = p0 * p0 + p1 * p1 <= 1.0", "ok = p0 * p0 + p1 * p1 <= 0.5", TMC),
+    Mutant("box_sample_half_width", MC, "s0[k] = 2.0 * _u53(_mix(h)) - 1.0", "s0[k] = _u53(_mix(h)) - 0.5", TMC),
     # ---- support functions / norm bracket
     Mutant("box_support_max_not_sum", B, "src.size * (np.abs(blk).sum(-1) if box",
            "src.size * (np.abs(blk).max(-1) if box", TCL),
