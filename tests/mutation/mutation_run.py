@@ -73,8 +73,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("disk_sample_accept_half", MC, "ok = p0 * p0 + p1 * p1 <= 1.0", "ok = p0 * p0 + p1 * p1 <= 0.5", TMC),
     Mutant("box_sample_half_width", MC, "s0[k] = 2.0 * _u53(_mix(h)) - 1.0", "s0[k] = _u53(_mix(h)) - 0.5", TMC),
     # ---- support functions / norm bracket
-    Mutant("box_support_max_not_sum", B, "src.size * (np.abs(blk).sum(-1) if box",
-           "src.size * (np.abs(blk).max(-1) if box", TCL),
+    Mutant("box_support_no_abs", B, "out = np.abs(g) @ lay.box_weight if lay.has_box",
+           "out = g @ lay.box_weight if lay.has_box", TCL),
     Mutant("hemisphere_gamma_half_step", B, "return d, 0.5 * (th[1] + ph[1])", "return d, 0.25 * (th[1] + ph[1])",
            TB),
     # ---- closed-form IK / Jacobian
@@ -101,8 +101,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("stroke_mask_any_leg", WS, "        ok &= cf.within_stroke_squared(geom, (pos[:, 0]",
            "        ok |= cf.within_stroke_squared(geom, (pos[:, 0]",
            ("tests/properties/test_workspace.py", "tests/properties/test_sections.py")),
-    Mutant("stroke_grid_max_shrunk", WS, "lo2, hi2 = geom.stroke_min**2, geom.stroke_max**2\n    offs",
-           "lo2, hi2 = geom.stroke_min**2, geom.stroke_max**2 * 0.98\n    offs",
+    Mutant("stroke_grid_max_shrunk", CF, "(l2 <= (geom.stroke_max + STROKE_TOL) ** 2)",
+           "(l2 <= 0.98 * (geom.stroke_max + STROKE_TOL) ** 2)",
            ("tests/properties/test_workspace.py", "tests/properties/test_sections.py")),
     # ---- issue 11: the one-pose fast paths
     Mutant("cf_m21_sign", CF, "m21 = s1 * rel[..., 0, 1] + c1 * rel[..., 2, 1]",
