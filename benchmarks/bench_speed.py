@@ -344,10 +344,8 @@ def bench_single_solve(repeat: int) -> None:
                 worst[method] = max(worst[method], float(np.abs(fun(x)).max()))
         return run
 
-    b, m = timed(ours, repeat)
-    cb, cmed = timed(core, repeat)
-    lb, lm = timed(scipy_run("lm"), repeat)
-    hb, hm = timed(scipy_run("hybr"), repeat)
+    # interleaved (ours, loop, lm, hybr, ours, ...): a drift of the shared machine hits all four alike
+    (b, m), (cb, cmed), (lb, lm), (hb, hm) = interleaved([ours, core, scipy_run("lm"), scipy_run("hybr")], repeat)
     sols = [solve_pose(cm, pos[i], q0=starts[i]) for i in range(k)]
     iters = np.mean([s.iterations for s in sols])
     res = max(s.residual for s in sols)
