@@ -338,6 +338,45 @@ def _inverse(a: F64, out: F64) -> None:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _pose_system(i: int, o: int, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, cth2h: F64, sth2h: F64,
+                 l0: float, fr: F64, og: F64, pm: F64, tau: F64, w: F64, kmat: F64, ms: F64, kinv: F64, col: F64,
+                 rel: F64, tmp: F64, rcond: F64, axes: F64) -> bool:  # pragma: no cover - compiled
+    """Pose ``i`` (output row ``o``) of both range kernels: the joint frames, each leg's two reciprocal
+    wrenches ``w``, the 6 × 6 closure matrix ``kmat``, its ``rcond`` and U-joint axes into the outputs, and
+    its inverse into ``kinv`` when ``rcond > RCOND_MIN``. Returns that condition."""
+    passive = (0, 1, 4, 5)
+    paxis = (1, 2, 2, 1)  # JOINT_AXIS of θ1, θ2, θ5, θ6
+    _frames(i, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, fr, og, rel, tmp)
+    px = pos[i, 0]
+    py = pos[i, 1]
+    pz = pos[i, 2]
+    for leg in range(3):
+        for h in range(4):
+            _twist(fr, og, px, py, pz, leg, passive[h], 3 + paxis[h], col)
+            for r in range(6):
+                pm[r, h] = col[r]
+        _reciprocal(pm, tau, w[leg])
+        for k in range(2):
+            for c in range(6):
+                kmat[2 * leg + k, c] = w[leg, c, k]
+        for x in range(3):
+            axes[o, leg, 0, x] = fr[leg, 0, x, 1]
+            axes[o, leg, 1, x] = fr[leg, 1, x, 2]
+    for r in range(6):
+        for c in range(6):
+            ms[r, c] = kmat[r, c] * (l0 if c < 3 else 1.0)
+    rc = _rcond(ms)
+    rcond[o] = rc
+    ok = rc > RCOND_MIN
+    if ok:
+        for r in range(6):
+            for c in range(6):
+                ms[r, c] = kmat[r, c]
+        _inverse(ms, kinv)
+    return ok
+
+
+@numba.njit(cache=True, nogil=True)
 def _map_range(i0: int, i1: int, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r01: F64, cth2h: F64,
                sth2h: F64, l0: float, col_leg: I64, col_joint: I64, col_twist: I64, closed: F64, serial: F64,
                rcond: F64, axes: F64) -> None:  # pragma: no cover - compiled
@@ -353,38 +392,14 @@ def _map_range(i0: int, i1: int, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r01
     col = np.empty(6)
     rel = np.empty((3, 3))
     tmp = np.empty((3, 3))
-    passive = (0, 1, 4, 5)
-    paxis = (1, 2, 2, 1)  # JOINT_AXIS of θ1, θ2, θ5, θ6
     n_cols = col_leg.shape[0]
     for i in range(i0, i1):
         o = i - i0
-        _frames(i, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, fr, og, rel, tmp)
+        ok = _pose_system(i, o, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, fr, og, pm, tau, w, kmat, ms,
+                          kinv, col, rel, tmp, rcond, axes)
         px = pos[i, 0]
         py = pos[i, 1]
         pz = pos[i, 2]
-        for leg in range(3):
-            for h in range(4):
-                _twist(fr, og, px, py, pz, leg, passive[h], 3 + paxis[h], col)
-                for r in range(6):
-                    pm[r, h] = col[r]
-            _reciprocal(pm, tau, w[leg])
-            for k in range(2):
-                for c in range(6):
-                    kmat[2 * leg + k, c] = w[leg, c, k]
-            for x in range(3):
-                axes[o, leg, 0, x] = fr[leg, 0, x, 1]
-                axes[o, leg, 1, x] = fr[leg, 1, x, 2]
-        for r in range(6):
-            for c in range(6):
-                ms[r, c] = kmat[r, c] * (l0 if c < 3 else 1.0)
-        rc = _rcond(ms)
-        rcond[o] = rc
-        ok = rc > RCOND_MIN
-        if ok:
-            for r in range(6):
-                for c in range(6):
-                    ms[r, c] = kmat[r, c]
-            _inverse(ms, kinv)
         for m in range(n_cols):
             leg = col_leg[m]
             _twist(fr, og, px, py, pz, leg, col_joint[m], col_twist[m], col)
@@ -428,38 +443,14 @@ def _worst_range(i0: int, i1: int, pos: F64, rot: F64, a_pts: F64, b_pts: F64, r
     n_round = round_size.shape[0]
     sq_c = np.empty((max(n_round, 1), 6))
     sq_s = np.empty((max(n_round, 1), 6))
-    passive = (0, 1, 4, 5)
-    paxis = (1, 2, 2, 1)
     n_cols = col_leg.shape[0]
     for i in range(i0, i1):
         o = i - i0
-        _frames(i, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, fr, og, rel, tmp)
+        ok = _pose_system(i, o, pos, rot, a_pts, b_pts, r01, cth2h, sth2h, l0, fr, og, pm, tau, w, kmat, ms,
+                          kinv, col, rel, tmp, rcond, axes)
         px = pos[i, 0]
         py = pos[i, 1]
         pz = pos[i, 2]
-        for leg in range(3):
-            for h in range(4):
-                _twist(fr, og, px, py, pz, leg, passive[h], 3 + paxis[h], col)
-                for r in range(6):
-                    pm[r, h] = col[r]
-            _reciprocal(pm, tau, w[leg])
-            for k in range(2):
-                for c in range(6):
-                    kmat[2 * leg + k, c] = w[leg, c, k]
-            for x in range(3):
-                axes[o, leg, 0, x] = fr[leg, 0, x, 1]
-                axes[o, leg, 1, x] = fr[leg, 1, x, 2]
-        for r in range(6):
-            for c in range(6):
-                ms[r, c] = kmat[r, c] * (l0 if c < 3 else 1.0)
-        rc = _rcond(ms)
-        rcond[o] = rc
-        ok = rc > RCOND_MIN
-        if ok:
-            for r in range(6):
-                for c in range(6):
-                    ms[r, c] = kmat[r, c]
-            _inverse(ms, kinv)
         for r in range(6):
             worst[o, r] = 0.0
             serial_sum[o, r] = 0.0

@@ -52,16 +52,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from upu_mb.clearance.model import ClearanceSpec
+
+# the stream's constants and seed -> key map: one definition, in the numba-free module
+from upu_mb.clearance.montecarlo_numpy import GAMMA, M1, M2, MAX_ATTEMPTS, key_from_seed
 from upu_mb.errors import InputError
 from upu_mb.kinematics import jit as _jit  # noqa: F401  (numba cache dir, before any @njit runs)
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
 
-GAMMA = np.uint64(0x9E3779B97F4A7C15)
-M1 = np.uint64(0xBF58476D1CE4E5B9)
-M2 = np.uint64(0x94D049BB133111EB)
-MAX_ATTEMPTS = 64
 N_BINS = 1 << 14
 N_CHUNKS = 64  # fixed: the moment sums do not depend on the thread count
 BLOCK = 256  # samples per block (SIMD lanes); any 1..MAX_BLOCK gives the same samples
@@ -428,13 +427,6 @@ class Sampler:
         ball = [off[k] for k, s in enumerate(spec.sources) if s.shape == "ball"]
         return cls(np.ascontiguousarray((a * sizes).T), np.array(box, dtype=np.int64),
                    np.array(disk, dtype=np.int64), np.array(ball, dtype=np.int64), sizes, spec.n_vars)
-
-
-def key_from_seed(seed: int | None) -> np.uint64:
-    """A 64-bit stream key from a seed (int >= 0; None draws fresh OS entropy)."""
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise InputError(f"seed must be an integer >= 0 or None, got {seed!r}")
-    return np.uint64(np.random.SeedSequence(seed).generate_state(1, dtype=np.uint64)[0])
 
 
 def _check_count(n: object, what: str = "sample count") -> int:

@@ -40,7 +40,7 @@ from upu_mb.errors import InputError
 F64 = NDArray[np.float64]
 U64 = NDArray[np.uint64]
 
-#: SplitMix64 constants (Steele, Lea & Flood 2014), as in :mod:`upu_mb.clearance.montecarlo`
+#: SplitMix64 constants (Steele, Lea & Flood 2014); :mod:`upu_mb.clearance.montecarlo` imports these
 GAMMA = np.uint64(0x9E3779B97F4A7C15)
 M1 = np.uint64(0xBF58476D1CE4E5B9)
 M2 = np.uint64(0x94D049BB133111EB)
@@ -51,7 +51,8 @@ BLOCK = 8192
 
 
 def key_from_seed(seed: int | None) -> np.uint64:
-    """The stream key of a seed, as :func:`upu_mb.clearance.montecarlo.key_from_seed` (SeedSequence)."""
+    """A 64-bit stream key from a seed (int >= 0; None draws fresh OS entropy), via SeedSequence; the
+    compiled sampler (:mod:`upu_mb.clearance.montecarlo`) uses this one."""
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise InputError(f"seed must be an integer >= 0 or None, got {seed!r}")
     return np.uint64(np.random.SeedSequence(seed).generate_state(1, dtype=np.uint64)[0])

@@ -175,14 +175,10 @@ def _check_branch(cm: ClosedLoopModel, q: F64, branch: str, what: str) -> None:
         raise InputError(f"branch must be 'principal' or 'any', got {branch!r}")
     if branch == "any" or cm.geometry is None:
         return
-    joints = q[cm.leg_q_index]
-    dev = principal_violation(cm.geometry.theta2_home, joints, cm.home_length + joints[:, 3])
+    joints = q[cm.leg_q_index].tolist()  # scalar test: one pose
+    dev = principal_violation(cm.geometry.theta2_home, joints, [cm.home_length + row[3] for row in joints])
     if dev >= 0.0:
-        _raise_wrong_branch(dev, what)
-
-
-def _raise_wrong_branch(dev: float, what: str) -> None:
-    raise WrongBranch("principal", dev, f"{what}: the joints are not the closed form's principal branch "
+        raise WrongBranch("principal", dev, f"{what}: the joints are not the closed form's principal branch "
                       "(|θ2 + θ2_home| or |θ5 - θ2_home| beyond 90°, e.g. θ3 shifted by 180°); pass "
                       "branch='any' to accept it")
 
@@ -212,8 +208,13 @@ def closed_form_start(cm: ClosedLoopModel, position: ArrayLike, rotation: ArrayL
         raise ModelMismatch("the closed-form warm start needs the geometry the model was generated from")
     p = _check_position(position)
     r = _check_rotation(rotation)
-    joints = cf.leg_joint_values(cm.geometry, p, r)[0]
+    return _start_from(cm, p, r, cf.leg_joint_values(cm.geometry, p, r)[0], torsion)
+
+
+def _start_from(cm: ClosedLoopModel, p: F64, r: F64, joints: F64, torsion: Torsion) -> F64:
+    """Configuration of a validated pose from its closed-form joints (3, 6) (θ3 zeroed when locked)."""
     if torsion == "locked":
+        joints = joints.copy()
         joints[:, 2] = 0.0
     return cm.q_from(p, r, joints)
 
@@ -352,7 +353,7 @@ def _newton(
         if it == max_iter:
             break
         if not need_jac and res > 1e-3 * factor_res:  # the reused factorisation stopped contracting fast
-            res = ws.residual(q, jacobian=True)
+            pin.computeJointJacobians(cm.model, cm.data, q)  # same q: the residual just computed stands
             need_jac = True
         if need_jac:
             ws.factorise()
@@ -425,31 +426,21 @@ def solve_pose(
         if g is None:
             q = cm.q_home()
         else:
-            joints = cf.leg_joint_values(g, p, r)[0] if start is None else start
-            if torsion == "locked":
-                joints[:, 2] = 0.0
-            q = cm.q_from(p, r, joints)
+            q = _start_from(cm, p, r, cf.leg_joint_values(g, p, r)[0] if start is None else start, torsion)
     else:
         q = np.array(q0, dtype=float)
     if q.shape != (cm.model.nq,):
         raise InputError(f"q0 must have shape ({cm.model.nq},), got {q.shape}")
+    principal = branch == "principal" and g is not None
     try:
-        sol = _solve_pose_checked(cm, p, r, torsion, q, tol, max_iter)
-        if branch == "principal" and g is not None:
-            joints = sol.joints.tolist()
-            dev = principal_violation(g.theta2_home, joints, [cm.home_length + row[3] for row in joints])
-            if dev >= 0.0:
-                _raise_wrong_branch(dev, "pose solve")
+        sol = _solve_pose_checked(cm, p, r, torsion, q, tol, max_iter, wrap=principal)
+        _check_branch(cm, sol.q, branch, "pose solve")
     except (ClosureNotConverged, SingularPose, WrongBranch):
         if g is not None and check_limits and start is None:  # a pose beyond the ranges is reported as such
             cf.check_joint_limits(g, cf.leg_joint_values(g, p, r))
         raise
-    if branch == "principal" and g is not None:
-        _wrap_angles(cm, sol.q)
-        joints = sol.q[cm.leg_q_index]
-        if check_limits and start is None and not cf.joints_within_limits(g, joints):
-            cf.check_joint_limits(g, joints)
-        sol = JointSolution(p, r, torsion, sol.q, joints, sol.lengths, sol.residual, sol.iterations)
+    if principal and g is not None and check_limits and start is None and not cf.joints_within_limits(g, sol.joints):
+        cf.check_joint_limits(g, sol.joints)  # (the converged joints are the closed form's: principal branch)
     return sol
 
 
@@ -467,9 +458,10 @@ def _leg_lengths(g: Geometry, p: F64, r: F64) -> F64:
 
 
 def _solve_pose_checked(
-    cm: ClosedLoopModel, p: F64, r: F64, torsion: Torsion, q: F64, tol: float, max_iter: int
+    cm: ClosedLoopModel, p: F64, r: F64, torsion: Torsion, q: F64, tol: float, max_iter: int, wrap: bool = False
 ) -> JointSolution:
-    """:func:`solve_pose` after input validation (``q`` is modified in place)."""
+    """:func:`solve_pose` after input validation (``q`` is modified in place); ``wrap``: leg angles into
+    (-π, π] (the closed form's convention; not in a sweep, whose predictor needs continuous angles)."""
     q[cm.platform_q_slice] = pin.SE3ToXYZQUAT(pin.SE3(r, p))
     if torsion == "locked":
         q[cm.leg_q_index[:, 2]] = 0.0
@@ -479,6 +471,8 @@ def _solve_pose_checked(
         v_idx = cm.leg_v_index_flat
         detail = "pose solve"
     q, res, it = _newton(cm, q, v_idx, tol, max_iter, detail)
+    if wrap:
+        _wrap_angles(cm, q)
     joints = q[cm.leg_q_index]
     return JointSolution(p, r, torsion, q, joints, cm.home_length + joints[:, 3], res, it)
 
